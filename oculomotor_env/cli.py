@@ -1,0 +1,198 @@
+"""The ``oculomotor`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def _plant(args):
+    from oculomotor_env.plant import Plant
+
+    return Plant(args.params)
+
+
+def _fmt_vec(v, digits=2):
+    return "(" + ", ".join(f"{x:.{digits}f}" for x in v) + ")"
+
+
+def cmd_model_info(args) -> int:
+    import mujoco
+
+    from oculomotor_env.model import STRANDS, SUSPENSIONS
+
+    plant = _plant(args)
+    m, pm = plant.model, plant.plant_model
+    if args.markdown:
+        print(params_markdown(plant.params))
+        return 0
+    if args.json:
+        print(json.dumps(model_info_dict(plant), indent=2))
+        return 0
+    print(f"oculomotor plant (right eye) from {plant.params.origin}")
+    print(f"MuJoCo {mujoco.__version__}: nq={m.nq} nv={m.nv} nu={m.nu} (8 strands + 3 orbital-tissue) na={m.na} "
+          f"ntendon={m.ntendon} ({len(STRANDS)} strands + {len(SUSPENSIONS)} suspensions), "
+          f"timestep={m.opt.timestep * 1e3:g} ms")
+    print("\nFrame: x anterior, y subject's left (medial), z up; origin globe centre. "
+          "Gaze angles: abduction, elevation, extorsion > 0 (deg).")
+    arms = plant.moment_arms_mm()
+    print("\nStrands at primary position (zero innervation)")
+    print(f"{'strand':7s} {'F0 gf':>7s} {'L0 mm':>7s} {'slack mm':>8s} {'vmax L0/s':>9s} {'length mm':>9s} "
+          f"{'L/L0':>5s}  moment arm x,y,z mm (torque per tension)")
+    for i, s in enumerate(pm.strands):
+        print(f"{s.name:7s} {s.max_force / 9.80665e-3:7.1f} {s.optimal_length * 1e3:7.2f} {s.tendon_slack * 1e3:8.2f} "
+              f"{s.vmax:9.2f} {plant.strand_length_mm[i]:9.2f} {plant.normalized_fiber_length[i]:5.2f}  {_fmt_vec(arms[i])}")
+    print("\nSuspensions (linear, pull only)")
+    print(f"{'suspension':32s} {'k gf/mm':>8s} {'rest mm':>8s} {'force gf':>8s}")
+    for s, f in zip(pm.suspensions, plant.suspension_force_g):
+        print(f"{s.name:32s} {s.stiffness / 9.80665:8.2f} {s.rest_length * 1e3:8.2f} {f:8.2f}")
+    print("\nParameters (file units; status; source)")
+    for path, q in plant.params.items():
+        value = "(" + ", ".join(f"{x:g}" for x in q.value) + ")" if isinstance(q.value, list) else q.value
+        print(f"  {path:40s} {str(value):>24s} {q.unit:10s} {q.status:9s} {q.source}")
+    return 0
+
+
+def params_markdown(params) -> str:
+    """The parameter table of the README (regenerate with ``oculomotor model info --markdown``)."""
+    rows = ["| parameter | value | unit | status | source |", "|---|---|---|---|---|"]
+    for path, q in params.items():
+        value = "(" + ", ".join(f"{x:g}" for x in q.value) + ")" if isinstance(q.value, list) else q.value
+        if isinstance(value, float):
+            value = f"{value:g}"
+        rows.append(f"| `{path}` | {value} | {q.unit} | {q.status} | {q.source.replace('|', '/')} |")
+    return "\n".join(rows)
+
+
+def model_info_dict(plant) -> dict:
+    import mujoco
+
+    m, pm = plant.model, plant.plant_model
+    arms = plant.moment_arms_mm()
+    return {
+        "mujoco_version": mujoco.__version__,
+        "params": plant.params.origin,
+        "nq": m.nq, "nv": m.nv, "nu": m.nu, "na": m.na, "ntendon": m.ntendon,
+        "timestep_ms": m.opt.timestep * 1e3,
+        "strands": [
+            {"name": s.name, "max_force_g": s.max_force / 9.80665e-3, "optimal_length_mm": s.optimal_length * 1e3,
+             "tendon_slack_mm": s.tendon_slack * 1e3, "vmax_L0_per_s": s.vmax,
+             "length_at_primary_mm": float(plant.strand_length_mm[i]), "moment_arm_mm": arms[i].tolist()}
+            for i, s in enumerate(pm.strands)
+        ],
+        "suspensions": [
+            {"name": s.name, "stiffness_g_per_mm": s.stiffness / 9.80665, "rest_length_mm": s.rest_length * 1e3}
+            for s in pm.suspensions
+        ],
+        "parameters": {p: {"value": q.value, "unit": q.unit, "status": q.status, "source": q.source}
+                       for p, q in plant.params.items()},
+    }
+
+
+def cmd_model_export(args) -> int:
+    plant = _plant(args)
+    path = Path(args.path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(plant.plant_model.to_xml())
+    tmp.replace(path)
+    print(f"wrote {path} (open it with: python -m mujoco.viewer --mjcf {path})")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    """A short open-loop demonstration: tonic fixation, a pulse-step, a passive release."""
+    from oculomotor_env.plant import STRANDS
+
+    plant = _plant(args)
+    tonic = np.full(8, args.tonic)
+    plant.reset(innervation=tonic)
+    settle = int(round(0.5 / plant.dt))
+    plant.step(settle)
+    print(f"1. Tonic fixation: all 8 innervations {args.tonic:g} for 0.5 s -> gaze (H, V, T) = "
+          f"{_fmt_vec(plant.fick_deg)} deg, tensions (g) "
+          + ", ".join(f"{n} {t:.1f}" for n, t in zip(STRANDS, plant.tension_g)))
+    h0 = plant.fick_deg[0]
+    pulse, step = tonic.copy(), tonic.copy()
+    pulse[:2], pulse[2:4] = 1.0, 0.0
+    step[:2], step[2:4] = args.tonic + 0.25, max(args.tonic - 0.08, 0.0)
+    print(f"2. Open-loop pulse-step on LR (GL, OL = 1 for {args.pulse_ms:g} ms, MR off; then LR {step[0]:.2f}, MR {step[2]:.2f}):")
+    print(f"   {'t ms':>6s} {'H deg':>7s} {'V deg':>7s} {'T deg':>7s} {'speed deg/s':>11s} {'LR_GL g':>8s} "
+          f"{'LR_OL g':>8s} {'MR_GL g':>8s} {'LR pulley shift x,y,z mm':>26s}")
+    n_pulse = int(round(args.pulse_ms * 1e-3 / plant.dt))
+    per_row = int(round(0.01 / plant.dt))
+    peak = 0.0
+    t0 = plant.time
+    plant.set_innervation(pulse)
+    for k in range(int(round(0.2 / plant.dt))):
+        if k == n_pulse:
+            plant.set_innervation(step)
+        plant.step(1)
+        peak = max(peak, plant.eye_speed_deg_s)
+        if (k + 1) % per_row == 0:
+            f, T = plant.fick_deg, plant.tension_g
+            print(f"   {(plant.time - t0) * 1e3:6.0f} {f[0]:7.2f} {f[1]:7.2f} {f[2]:7.2f} {plant.eye_speed_deg_s:11.1f} "
+                  f"{T[0]:8.1f} {T[1]:8.1f} {T[2]:8.1f} {_fmt_vec(plant.pulley_shift_mm[0]):>26s}")
+    print(f"   amplitude {plant.fick_deg[0] - h0:.1f} deg, peak speed {peak:.0f} deg/s")
+    plant.reset(gaze_deg=(20.0, 0.0))
+    hs = []
+    for _ in range(int(round(1.0 / plant.dt))):
+        plant.step(1)
+        hs.append(plant.fick_deg[0])
+    hs = np.asarray(hs)
+    i = int(np.argmax(np.abs(hs - hs[-1]) < abs(20.0 - hs[-1]) / np.e))
+    print(f"3. Passive release from 20 deg abduction, no innervation: 1/e time {(i + 1) * plant.dt * 1e3:.1f} ms, "
+          f"H after 1 s {hs[-1]:.2f} deg")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="oculomotor", description="The bilaminar active-pulley eye plant in MuJoCo.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    def add_params(p):
+        p.add_argument("--params", default=None, help="plant parameter TOML file (default: the packaged one)")
+
+    model = sub.add_parser("model", help="inspect or export the plant model")
+    msub = model.add_subparsers(dest="model_command", required=True)
+    info = msub.add_parser("info", help="print strands, suspensions and parameters with units and sources")
+    add_params(info)
+    info.add_argument("--json", action="store_true", help="print as JSON")
+    info.add_argument("--markdown", action="store_true", help="print the parameter table as markdown (the README's)")
+    info.set_defaults(func=cmd_model_info)
+    export = msub.add_parser("export", help="write the compiled model as MJCF XML")
+    export.add_argument("path", help="output .xml path")
+    add_params(export)
+    export.set_defaults(func=cmd_model_export)
+
+    sim = sub.add_parser("simulate", help="a short open-loop simulation that prints what it did")
+    add_params(sim)
+    sim.add_argument("--tonic", type=float, default=0.12, help="tonic innervation of all strands, 0-1 (default 0.12)")
+    sim.add_argument("--pulse-ms", type=float, default=60.0, help="LR pulse duration, ms (default 60)")
+    sim.set_defaults(func=cmd_simulate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from oculomotor_env.params import ParameterError
+
+    args = build_parser().parse_args(argv)
+    if getattr(args, "tonic", 0.0) is not None and not 0.0 <= getattr(args, "tonic", 0.0) <= 1.0:
+        print(f"error: --tonic {args.tonic} is outside [0, 1]", file=sys.stderr)
+        return 2
+    if getattr(args, "pulse_ms", 1.0) is not None and not 0.0 < getattr(args, "pulse_ms", 1.0) <= 200.0:
+        print(f"error: --pulse-ms {args.pulse_ms} is outside (0, 200] ms", file=sys.stderr)
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except (ParameterError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,348 @@
+"""The eye plant: owns the MjModel/MjData and gives readouts in user units. No RL in here.
+
+Every readout is consistent with the current state: :meth:`Plant.step` refreshes the derived
+quantities (``mj_forward``) after integrating, so positions, tendon lengths and forces never lag
+one step behind (shared/notes/ecosystem.md).
+
+Units at this surface: degrees, deg/s, millimetres, mm/s and grams-force, as the names say.
+Conventions (frame, Fick/Helmholtz, Listing torsion): :mod:`oculomotor_env.kinematics`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import mujoco
+import numpy as np
+
+from oculomotor_env import kinematics as kin
+from oculomotor_env.model import STRANDS, SUSPENSIONS, PlantModel, build_plant_model
+from oculomotor_env.params import LAYERED_MUSCLES, MUSCLES, PlantParams, load_params
+from oculomotor_env.units import GF
+
+__all__ = ["Plant", "PlantDivergenceError", "STRANDS", "SUSPENSIONS"]
+
+_M2MM = 1e3
+_R2D = 180.0 / np.pi
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # qpos, qvel, act, ctrl, time, ... : everything
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
+
+
+class PlantDivergenceError(RuntimeError):
+    """The simulation became non-finite or MuJoCo reported an instability."""
+
+
+class Plant:
+    """The bilaminar active-pulley eye plant (right eye, head fixed).
+
+    Parameters
+    ----------
+    params:
+        A :class:`PlantParams`, a path to a parameter TOML file, or None for the packaged
+        default (``oculomotor_env/params/plant_default.toml``).
+    overrides:
+        ``{"dotted.path": value}`` replacements in the file's units, e.g.
+        ``{"pulleys.LR.outer_prestrain": 0.3}``; validated like the file.
+
+    Innervations are 8 numbers in [0, 1] in the order :data:`STRANDS`
+    (LR_GL, LR_OL, MR_GL, MR_OL, SR, IR, SO, IO). Values outside [0, 1] are clipped to it;
+    a wrong shape, an unknown name or a NaN/inf raises ``ValueError``.
+    """
+
+    strand_names = STRANDS
+    suspension_names = SUSPENSIONS
+
+    def __init__(
+        self,
+        params: PlantParams | str | Path | None = None,
+        overrides: Mapping[str, object] | None = None,
+    ):
+        if not isinstance(params, PlantParams):
+            params = load_params(params)
+        if overrides:
+            params = params.with_overrides(overrides)
+        self.params = params
+        self.plant_model: PlantModel = build_plant_model(params)
+        self.model = self.plant_model.model
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+
+        self.n_strands = len(STRANDS)
+        self.dt = float(m.opt.timestep)
+        self._ball_qpos = int(m.jnt_qposadr[m.joint("globe").id])
+        self._ball_dof = int(m.jnt_dofadr[m.joint("globe").id])
+        self._strand_tendon = np.array([m.actuator_trnid[i, 0] for i in range(self.n_strands)])
+        strands = self.plant_model.strands
+        self._passive_slack = np.array([s.passive_slack_length for s in strands])
+        self._passive_k2 = np.array([s.passive_k2 for s in strands])
+        self._lopt = np.array([s.optimal_length for s in strands])
+        self._lts = np.array([s.tendon_slack for s in strands])
+        self._susp_tendon = np.array([m.tendon(n).id for n in SUSPENSIONS])
+        self._susp_k = np.array([s.stiffness for s in self.plant_model.suspensions])
+        self._susp_rest = np.array([s.rest_length for s in self.plant_model.suspensions])
+        self._pulley_site = np.array([m.site(f"{mu}_pulley").id for mu in LAYERED_MUSCLES])
+        self._insertion_site = np.array([m.site(f"{mu}_insertion").id for mu in MUSCLES])
+        self._tube_body = np.array([m.body(f"{mu}_tube").id for mu in LAYERED_MUSCLES])
+        self._act_adr = np.array([m.actuator_actadr[i] for i in range(self.n_strands)])
+        self._has_act = bool(np.all(self._act_adr >= 0))
+        self._warn_ids = [int(w) for w in _INSTABILITY_WARNINGS]
+        self.reset()
+        # reference positions for the shift readouts: the model's rest configuration
+        self._pulley_rest_mm = self.data.site_xpos[self._pulley_site].copy() * _M2MM
+
+    # ------------------------------------------------------------------ control and stepping
+    def _as_innervation(self, values: Sequence[float] | Mapping[str, float] | np.ndarray) -> np.ndarray:
+        if isinstance(values, Mapping):
+            unknown = sorted(set(values) - set(STRANDS))
+            if unknown:
+                raise ValueError(f"unknown strand name(s) {unknown}; strands are {list(STRANDS)}")
+            a = self.data.ctrl[: self.n_strands].copy()
+            for k, v in values.items():
+                a[STRANDS.index(k)] = v
+        else:
+            a = np.asarray(values, dtype=float)
+            if a.shape != (self.n_strands,):
+                raise ValueError(
+                    f"innervation must have shape ({self.n_strands},) in the order {list(STRANDS)}, got shape {a.shape}"
+                )
+        if not np.all(np.isfinite(a)):
+            bad = [STRANDS[i] for i in np.flatnonzero(~np.isfinite(a))]
+            raise ValueError(f"innervation contains NaN or inf for {bad}")
+        return np.clip(a, 0.0, 1.0)
+
+    def set_innervation(self, values: Sequence[float] | Mapping[str, float] | np.ndarray) -> np.ndarray:
+        """Set the 8 innervations (array in STRANDS order, or {name: value}); returns the clipped array."""
+        a = self._as_innervation(values)
+        self.data.ctrl[: self.n_strands] = a
+        return a
+
+    @property
+    def innervation(self) -> np.ndarray:
+        return self.data.ctrl[: self.n_strands].copy()
+
+    @property
+    def time(self) -> float:
+        """Simulated time since reset, s."""
+        return float(self.data.time)
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` physics steps with the current innervation; readouts are then fresh.
+
+        Raises :class:`PlantDivergenceError` if the state becomes non-finite or MuJoCo reports
+        an instability (MuJoCo would otherwise reset the state silently).
+        """
+        m, d = self.model, self.data
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+        mujoco.mj_forward(m, d)
+        self._check_finite()
+
+    def _warning_count(self) -> int:
+        return sum(int(self.data.warning[w].number) for w in self._warn_ids)
+
+    def _check_finite(self) -> None:
+        d = self.data
+        if self._warning_count() != self._warnings_at_reset or not (
+            np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() and np.isfinite(d.act).all()
+        ):
+            self.diverged = True
+            raise PlantDivergenceError(
+                f"simulation diverged at t = {d.time:.4f} s (non-finite state or MuJoCo instability warning); "
+                "reset the plant or restore a saved state"
+            )
+
+    # ------------------------------------------------------------------ reset and state
+    def reset(
+        self,
+        gaze_deg: Sequence[float] | None = None,
+        torsion_deg: float = 0.0,
+        innervation: Sequence[float] | Mapping[str, float] | None = None,
+        activation: Sequence[float] | None = None,
+    ) -> None:
+        """Reset to primary position, or to a gaze ``(horizontal, vertical)`` in Fick degrees.
+
+        The orientation obeys Listing's law plus ``torsion_deg`` about the line of sight; all
+        velocities, tube and follower displacements are zero; innervation (default 0) and
+        activation (default = innervation) are set as given.
+        """
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self.diverged = False
+        q = np.array([1.0, 0.0, 0.0, 0.0])
+        if gaze_deg is not None:
+            g = np.asarray(gaze_deg, dtype=float)
+            if g.shape != (2,) or not np.all(np.isfinite(g)) or np.any(np.abs(g) > 60):
+                raise ValueError(f"gaze_deg must be 2 finite angles (horizontal, vertical) within +/-60 deg, got {gaze_deg!r}")
+            q = kin.listing_quat(g[0], g[1])
+        if torsion_deg:
+            if not np.isfinite(torsion_deg) or abs(torsion_deg) > 60:
+                raise ValueError(f"torsion_deg must be finite and within +/-60 deg, got {torsion_deg!r}")
+            q = kin.quat_multiply(q, kin.axis_angle_quat([1, 0, 0], torsion_deg))
+        d.qpos[self._ball_qpos : self._ball_qpos + 4] = q
+        a = self._as_innervation(innervation) if innervation is not None else np.zeros(self.n_strands)
+        d.ctrl[: self.n_strands] = a
+        if self._has_act:
+            act = a if activation is None else self._as_innervation(activation)
+            d.act[self._act_adr] = act
+        mujoco.mj_forward(m, d)
+        self._warnings_at_reset = self._warning_count()
+
+    def get_state(self) -> np.ndarray:
+        """Full physics state (time, qpos, qvel, activations, innervation, ...) as a flat copy."""
+        state = np.empty(mujoco.mj_stateSize(self.model, _STATE))
+        mujoco.mj_getState(self.model, self.data, state, _STATE)
+        return state
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Restore a state from :meth:`get_state`; readouts are refreshed."""
+        state = np.asarray(state, dtype=float)
+        size = mujoco.mj_stateSize(self.model, _STATE)
+        if state.shape != (size,):
+            raise ValueError(f"state must have shape ({size},), got {state.shape}")
+        if not np.all(np.isfinite(state)):
+            raise ValueError("state contains NaN or inf")
+        mujoco.mj_setState(self.model, self.data, state, _STATE)
+        mujoco.mj_forward(self.model, self.data)
+        self.diverged = False
+        self._warnings_at_reset = self._warning_count()
+
+    # ------------------------------------------------------------------ eye orientation
+    @property
+    def quaternion(self) -> np.ndarray:
+        """Eye orientation (w, x, y, z), eye frame -> head frame."""
+        return self.data.qpos[self._ball_qpos : self._ball_qpos + 4].copy()
+
+    @property
+    def rotation_vector_deg(self) -> np.ndarray:
+        return kin.quat_to_rotvec(self.quaternion)
+
+    @property
+    def fick_deg(self) -> np.ndarray:
+        """(horizontal, vertical, torsion), deg: abduction, elevation, extorsion > 0."""
+        return kin.fick_angles(self.quaternion)
+
+    @property
+    def helmholtz_deg(self) -> np.ndarray:
+        return kin.helmholtz_angles(self.quaternion)
+
+    @property
+    def gaze_direction(self) -> np.ndarray:
+        return kin.gaze_direction(self.quaternion)
+
+    @property
+    def torsion_deg(self) -> float:
+        """Torsion relative to Listing's plane, deg (extorsion > 0)."""
+        return kin.listing_torsion(self.quaternion)
+
+    @property
+    def angular_velocity_deg_s(self) -> np.ndarray:
+        """Eye angular velocity in the head frame (MuJoCo axes x, y, z), deg/s."""
+        w_local = self.data.qvel[self._ball_dof : self._ball_dof + 3]
+        return kin.quat_to_matrix(self.quaternion) @ w_local * _R2D
+
+    @property
+    def eye_speed_deg_s(self) -> float:
+        return float(np.linalg.norm(self.data.qvel[self._ball_dof : self._ball_dof + 3]) * _R2D)
+
+    # ------------------------------------------------------------------ strands
+    @property
+    def activation(self) -> np.ndarray:
+        """Muscle activations in [0, 1] (= innervation when activation dynamics are off)."""
+        if self._has_act:
+            return self.data.act[self._act_adr].copy()
+        return self.innervation
+
+    @property
+    def strand_length_mm(self) -> np.ndarray:
+        """Musculotendon path length of each strand, mm."""
+        return self.data.ten_length[self._strand_tendon] * _M2MM
+
+    @property
+    def strand_velocity_mm_s(self) -> np.ndarray:
+        """Lengthening rate of each strand, mm/s (> 0 lengthening)."""
+        return self.data.ten_velocity[self._strand_tendon] * _M2MM
+
+    @property
+    def normalized_fiber_length(self) -> np.ndarray:
+        """(L - tendon slack) / optimal length: the Hill muscle's L/L0."""
+        return (self.data.ten_length[self._strand_tendon] - self._lts) / self._lopt
+
+    @property
+    def active_tension_g(self) -> np.ndarray:
+        """Contractile force a*FL*FV*F0 of each strand, grams-force (>= 0)."""
+        return -self.data.actuator_force[: self.n_strands] / GF
+
+    @property
+    def passive_tension_g(self) -> np.ndarray:
+        """Passive elastic force of each strand, grams-force (>= 0)."""
+        stretch = np.maximum(self.data.ten_length[self._strand_tendon] - self._passive_slack, 0.0)
+        return self._passive_k2 * stretch * stretch / GF
+
+    @property
+    def tension_g(self) -> np.ndarray:
+        """Total tension of each strand (active + passive), grams-force, in STRANDS order."""
+        return self.active_tension_g + self.passive_tension_g
+
+    # ------------------------------------------------------------------ pulleys and suspensions
+    @property
+    def suspension_force_g(self) -> np.ndarray:
+        """Tension of the 16 suspensions (SUSPENSIONS order), grams-force (>= 0)."""
+        stretch = np.maximum(self.data.ten_length[self._susp_tendon] - self._susp_rest, 0.0)
+        return self._susp_k * stretch / GF
+
+    @property
+    def pulley_position_mm(self) -> np.ndarray:
+        """(2, 3) positions of the LR and MR pulleys (OL insertion on the tube), mm, head frame."""
+        return self.data.site_xpos[self._pulley_site] * _M2MM
+
+    @property
+    def pulley_shift_mm(self) -> np.ndarray:
+        """(2, 3) LR and MR pulley displacement from the model's rest configuration, mm."""
+        return self.pulley_position_mm - self._pulley_rest_mm
+
+    @property
+    def insertion_position_mm(self) -> np.ndarray:
+        """(6, 3) scleral insertions of LR, MR, SR, IR, SO, IO, mm, head frame."""
+        return self.data.site_xpos[self._insertion_site] * _M2MM
+
+    @property
+    def pulley_to_insertion_mm(self) -> np.ndarray:
+        """Distance from the LR and MR pulleys to their scleral insertions (the APH invariant), mm."""
+        return np.linalg.norm(self.pulley_position_mm - self.insertion_position_mm[:2], axis=1)
+
+    # ------------------------------------------------------------------ mechanics
+    def tendon_jacobian(self) -> np.ndarray:
+        """Dense (ntendon, nv) Jacobian of tendon lengths w.r.t. generalized velocities."""
+        m, d = self.model, self.data
+        J = np.zeros((m.ntendon, m.nv))
+        mujoco.mju_sparse2dense(J, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
+        return J
+
+    def moment_arms_mm(self) -> np.ndarray:
+        """(8, 3) torque on the globe per unit strand tension, head frame, mm.
+
+        Row i is the globe torque (N m) per newton of tension in strand i, times 1000. Signs:
+        +z adduction, -y elevation, +x extorsion (right eye).
+        """
+        J = self.tendon_jacobian()[self._strand_tendon, self._ball_dof : self._ball_dof + 3]
+        R = kin.quat_to_matrix(self.quaternion)
+        return -(J @ R.T) * _M2MM
+
+    def summary(self) -> dict:
+        """The main readouts as plain Python (for printing and logging)."""
+        return {
+            "time_s": self.time,
+            "fick_deg": self.fick_deg.tolist(),
+            "torsion_deg": self.torsion_deg,
+            "eye_speed_deg_s": self.eye_speed_deg_s,
+            "innervation": dict(zip(STRANDS, self.innervation.tolist())),
+            "tension_g": dict(zip(STRANDS, self.tension_g.tolist())),
+            "pulley_shift_mm": dict(zip(LAYERED_MUSCLES, self.pulley_shift_mm.tolist())),
+            "pulley_to_insertion_mm": dict(zip(LAYERED_MUSCLES, self.pulley_to_insertion_mm.tolist())),
+        }

@@ -1,0 +1,59 @@
+"""The oculomotor command line: model info, export and the demonstration simulation."""
+
+import json
+import subprocess
+import sys
+
+import mujoco
+
+from oculomotor_env.cli import main
+from oculomotor_env.model import STRANDS, SUSPENSIONS
+
+
+def test_model_info_lists_strands_suspensions_and_units(capsys):
+    assert main(["model", "info"]) == 0
+    out = capsys.readouterr().out
+    for name in STRANDS + SUSPENSIONS:
+        assert name in out
+    for unit in ("gf", "mm", "gf/mm", "N m/rad", "L0/s"):
+        assert unit in out
+    assert "nq=18 nv=17" in out
+
+
+def test_model_info_json(capsys):
+    assert main(["model", "info", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert [s["name"] for s in info["strands"]] == list(STRANDS)
+    assert len(info["suspensions"]) == 16
+    assert info["mujoco_version"] == mujoco.__version__
+    assert info["parameters"]["globe.radius"] == {"value": 12.0, "unit": "mm", "status": "read",
+                                                   "source": info["parameters"]["globe.radius"]["source"]}
+
+
+def test_model_export(tmp_path, capsys):
+    path = tmp_path / "sub" / "eye.xml"
+    assert main(["model", "export", str(path)]) == 0
+    m = mujoco.MjModel.from_xml_path(str(path))
+    assert m.nu == 11 and m.ntendon == 24
+
+
+def test_simulate_prints_what_it_did(capsys):
+    assert main(["simulate", "--pulse-ms", "40"]) == 0
+    out = capsys.readouterr().out
+    assert "Tonic fixation" in out and "peak speed" in out and "Passive release" in out
+
+
+def test_bad_arguments_give_clear_errors(tmp_path, capsys):
+    assert main(["simulate", "--tonic", "1.5"]) == 2
+    assert "--tonic 1.5 is outside [0, 1]" in capsys.readouterr().err
+    bad = tmp_path / "p.toml"
+    bad.write_text("[globe]\n")
+    assert main(["model", "info", "--params", str(bad)]) == 2
+    assert "error:" in capsys.readouterr().err
+    assert main(["model", "info", "--params", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_console_script_installed():
+    r = subprocess.run([sys.executable, "-m", "oculomotor_env.cli", "model", "info", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["nv"] == 17

@@ -1,0 +1,54 @@
+"""The default 0.5 ms implicitfast step against a 0.05 ms RK4 reference."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from oculomotor_env.plant import Plant
+
+
+def _pulse_response(plant):
+    base = np.full(8, 0.12)
+    plant.reset(innervation=base)
+    plant.step(int(round(0.5 / plant.dt)))
+    h0 = plant.fick_deg[0]
+    pulse = base.copy()
+    pulse[:2], pulse[2:4] = 1.0, 0.0
+    plant.set_innervation(pulse)
+    n = int(round(0.5e-3 / plant.dt))
+    speed, pos = [], []
+    for k in range(200):  # 100 ms, sampled every 0.5 ms
+        if k == 50:
+            plant.set_innervation(base)
+        plant.step(n)
+        speed.append(plant.eye_speed_deg_s)
+        pos.append(plant.fick_deg[0] - h0)
+    return np.array(speed), np.array(pos)
+
+
+@pytest.mark.parametrize("integrator", ["implicitfast", "implicit"])
+def test_default_step_matches_fine_rk4(integrator):
+    coarse = Plant(overrides={"simulation.integrator": integrator})
+    fine = Plant(overrides={"simulation.integrator": "rk4", "simulation.timestep": 0.05})
+    v_c, x_c = _pulse_response(coarse)
+    v_f, x_f = _pulse_response(fine)
+    # tolerance: 3% of the peak speed and 0.3 deg of position, i.e. well below what separates
+    # a 500 from a 520 deg/s saccade or a 0.5 deg success window
+    assert v_c.max() == pytest.approx(v_f.max(), rel=0.03)
+    assert np.abs(x_c - x_f).max() < 0.3
+
+
+def test_export_round_trip(tmp_path):
+    plant = Plant()
+    path = tmp_path / "eye.xml"
+    path.write_text(plant.plant_model.to_xml())
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    assert (m.nq, m.nv, m.nu, m.na, m.ntendon) == (plant.model.nq, plant.model.nv, plant.model.nu, plant.model.na, plant.model.ntendon)
+    d.ctrl[:8] = 0.3
+    plant.set_innervation(np.full(8, 0.3))
+    for _ in range(200):
+        mujoco.mj_step(m, d)
+    plant.step(200)
+    # the XML stores 6 significant digits
+    assert np.abs(d.qpos - plant.data.qpos).max() < 1e-6
