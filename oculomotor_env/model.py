@@ -189,7 +189,7 @@ def build_plant_model(params: PlantParams | None = None) -> PlantModel:
     globe.add_site(name="gaze", pos=[radius, 0, 0], size=[0.0005, 0, 0])
 
     timeconst = [p["activation"]["tau_activation"].si, p["activation"]["tau_deactivation"].si]
-    first_order = p["activation"]["dynamics"].value == "first_order"
+    dynamics = p["activation"]["dynamics"].value
     curves = p["muscle_curves"]
     ol_fraction = p["layers"]["ol_force_fraction"].si
 
@@ -224,7 +224,11 @@ def build_plant_model(params: PlantParams | None = None) -> PlantModel:
             fvmax=curves["fv_max"].si,
         )
         act.biastype = mujoco.mjtBias.mjBIAS_NONE  # the passive element is the tendon spring above
-        if not first_order:
+        if dynamics == "linear":
+            # da/dt = (u - a) / tau, integrated exactly: the force is affine in innervation
+            act.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
+            act.dynprm = [timeconst[0]] + [0.0] * 9
+        elif dynamics == "none":
             act.dyntype = mujoco.mjtDyn.mjDYN_NONE
         act.actearly = bool(p["activation"]["actearly"].value)
         act.lengthrange = [l_ts + 0.5 * l_opt, l_ts + 1.5 * l_opt]

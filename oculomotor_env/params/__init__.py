@@ -88,7 +88,7 @@ _SCHEMA: dict[str, dict[str, _Spec]] = {
         "damping": _Spec("N m s/rad", kind="vec3", **_NONNEG, hi=1.0),
     },
     "activation": {
-        "dynamics": _Spec("-", kind="choice", choices=("first_order", "none")),
+        "dynamics": _Spec("-", kind="choice", choices=("linear", "muscle", "none")),
         "tau_activation": _Spec("ms", **_POS, hi=200.0),
         "tau_deactivation": _Spec("ms", **_POS, hi=200.0),
         "actearly": _Spec("-", kind="bool"),

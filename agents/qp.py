@@ -1,0 +1,295 @@
+"""The paper's neural controller: a velocity-space quadratic program for the 8 innervations.
+
+Each control interval it solves (Wei, Mutawak & Demer, Methods, "Neural controller", eq. 1)::
+
+    minimise   w_a ||A||^2 + (v_eye(A) - v_target)^T W (v_eye(A) - v_target)
+    subject to 0 <= A <= 1
+               A_LR_OL - A_LR_GL >= d,  A_MR_OL - A_MR_GL >= d    (fixation only)
+
+``W = w_x I`` in the default Listing mode (3-D angular velocity, torsion from Listing's law);
+``W = w_x (I - g g^T)`` in the free mode (only the line of sight ``g`` is controlled, the plant
+chooses torsion). The differential innervation constraint (``d = 0.05``) is dropped while the
+globe turns at >= 20 deg/s (saccade onset to offset), as in the paper.
+
+**Prediction.** ``v_eye(A)`` is the head-frame eye angular velocity at the end of a short
+*horizon* (default 10 ms = 2 activation time constants) with ``A`` held, predicted from the
+MuJoCo plant itself: nine rollouts from the current state (the current innervation and one
+perturbation per strand) give the affine map ``v_eye(A) = c + B A`` by secants. Activation
+dynamics make the velocity response to an innervation change zero in the first instant; the
+horizon lets the prediction see the force build up through the activation filter (the plant's
+linear first-order activation is exactly affine in ``A``) and the mechanics' response to it. The
+controller applies ``A`` for one control interval (default 2 ms) and solves again (receding
+horizon).
+
+**Target velocity.** Fixation: zero at the target, plus position feedback
+``K_p * e`` toward it (``e`` the rotation vector from the current to the target orientation).
+Saccade: a minimum-jerk gaze trajectory (Flash & Hogan 1985) from the start to the target, of
+duration ``D = slope * amplitude + intercept`` (default 2.7 ms/deg + 37 ms, the main-sequence
+duration of Baloh et al. 1975), tracked as feed-forward velocity plus the same feedback.
+
+**Solver.** daqp (dense active-set), warm-started from the previous solution. A failed solve
+or a non-finite prediction never yields NaN: the controller keeps the previous innervation
+(the *safe action*, zero innervation before any success) and reports ``status != "optimal"``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import daqp
+import mujoco
+import numpy as np
+
+from oculomotor_env import kinematics as kin
+from oculomotor_env.model import STRANDS
+from oculomotor_env.plant import Plant
+
+__all__ = ["QPController", "Goal", "minimum_jerk"]
+
+_R2D = 180.0 / math.pi
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+_LR_GL, _LR_OL, _MR_GL, _MR_OL = (STRANDS.index(n) for n in ("LR_GL", "LR_OL", "MR_GL", "MR_OL"))
+
+
+def minimum_jerk(s: float) -> tuple[float, float]:
+    """Normalised minimum-jerk position and velocity (d/ds) at phase s in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2
+
+
+@dataclass
+class Goal:
+    """What the controller is doing: holding a gaze, or a saccade from ``start`` to ``target``."""
+
+    kind: str  # "fixation" | "saccade"
+    target_deg: np.ndarray  # Fick (horizontal, vertical), deg
+    start_deg: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    t0: float = 0.0
+    duration: float = 0.0  # s
+
+    @property
+    def amplitude_deg(self) -> float:
+        g0 = kin.gaze_direction(kin.listing_quat(*self.start_deg))
+        g1 = kin.gaze_direction(kin.listing_quat(*self.target_deg))
+        return math.degrees(math.acos(max(-1.0, min(1.0, float(g0 @ g1)))))
+
+
+class QPController:
+    """The velocity-space QP controller of the paper, driving a :class:`Plant`.
+
+    Parameters (defaults reproduce the paper's set-up; the paper gives no numeric weights)
+    ----------
+    w_a, w_x:
+        Weights of the innervation term (per unit innervation squared) and of the velocity
+        error (per (deg/s)^2).
+    position_gain:
+        Feedback gain K_p from orientation error (deg) to target velocity (deg/s), 1/s.
+    differential:
+        Required a_OL - a_GL for LR and MR during fixation (0.05 in the paper); ``None`` or
+        ``differential_constraint=False`` removes the constraint (a control condition).
+    saccade_speed:
+        Globe speed (deg/s) at and above which the differential constraint is off (20).
+    torsion:
+        ``"listing"`` tracks 3-D angular velocity with Listing's-law torsion; ``"free"`` tracks
+        the line of sight only and leaves torsion to the plant.
+    control_interval, horizon:
+        Seconds between decisions, and the prediction horizon (s).
+    duration_slope_ms_per_deg, duration_intercept_ms:
+        Saccade duration D = slope * amplitude + intercept (Baloh et al. 1975 main sequence).
+    """
+
+    def __init__(
+        self,
+        plant: Plant,
+        *,
+        w_a: float = 1.0,
+        w_x: float = 1e-3,
+        position_gain: float = 40.0,
+        differential: float = 0.05,
+        differential_constraint: bool = True,
+        saccade_speed: float = 20.0,
+        torsion: str = "listing",
+        control_interval: float = 0.002,
+        horizon: float = 0.010,
+        duration_slope_ms_per_deg: float = 2.7,
+        duration_intercept_ms: float = 37.0,
+        perturbation: float = 0.05,
+    ):
+        checks = {
+            "w_a": (w_a, 0.0, math.inf, True),
+            "w_x": (w_x, 0.0, math.inf, False),
+            "position_gain": (position_gain, 0.0, 1e4, True),
+            "differential": (differential, 0.0, 0.5, True),
+            "saccade_speed": (saccade_speed, 0.0, 1e4, False),
+            "control_interval": (control_interval, plant.dt, 1.0, True),
+            "horizon": (horizon, plant.dt, 1.0, True),
+            "duration_slope_ms_per_deg": (duration_slope_ms_per_deg, 0.0, 100.0, True),
+            "duration_intercept_ms": (duration_intercept_ms, 0.0, 1000.0, True),
+            "perturbation": (perturbation, 0.0, 0.5, False),
+        }
+        for name, (value, lo, hi, closed) in checks.items():
+            ok = math.isfinite(value) and (lo <= value if closed else lo < value) and value <= hi
+            if not ok:
+                raise ValueError(f"{name} = {value!r} is outside {'[' if closed else '('}{lo:g}, {hi:g}]")
+        if torsion not in ("listing", "free"):
+            raise ValueError(f"torsion = {torsion!r}; allowed: 'listing', 'free'")
+        if horizon < control_interval:
+            raise ValueError(f"horizon ({horizon} s) must be >= control_interval ({control_interval} s)")
+        self.plant = plant
+        self.w_a, self.w_x = float(w_a), float(w_x)
+        self.position_gain = float(position_gain)
+        self.differential = float(differential)
+        self.differential_constraint = bool(differential_constraint) and differential is not None
+        self.saccade_speed = float(saccade_speed)
+        self.torsion = torsion
+        self.n_interval = max(1, int(round(control_interval / plant.dt)))
+        self.n_horizon = max(self.n_interval, int(round(horizon / plant.dt)))
+        self.control_interval = self.n_interval * plant.dt
+        self.horizon = self.n_horizon * plant.dt
+        self.duration_slope = duration_slope_ms_per_deg * 1e-3
+        self.duration_intercept = duration_intercept_ms * 1e-3
+        self.perturbation = float(perturbation)
+        self._scratch = mujoco.MjData(plant.model)
+        self._ball_qpos, self._ball_dof = plant._ball_qpos, plant._ball_dof
+        # constraint rows: OL - GL >= d for LR and MR
+        self._A_con = np.zeros((2, 8))
+        self._A_con[0, [_LR_GL, _LR_OL]] = [-1.0, 1.0]
+        self._A_con[1, [_MR_GL, _MR_OL]] = [-1.0, 1.0]
+        self._last = np.zeros(8)
+        self._last_ok = False
+        self.goal = Goal("fixation", np.zeros(2))
+        self.last_info: dict = {}
+
+    # ------------------------------------------------------------------ goals
+    def fixate(self, gaze_deg) -> None:
+        """Hold the gaze (horizontal, vertical) in Fick degrees (abduction, elevation > 0)."""
+        self.goal = Goal("fixation", self._check_gaze(gaze_deg))
+
+    def saccade(self, target_deg, start_deg=None) -> Goal:
+        """Start a saccade now, from the current gaze (or ``start_deg``) to ``target_deg``."""
+        start = self._check_gaze(self.plant.fick_deg[:2] if start_deg is None else start_deg)
+        goal = Goal("saccade", self._check_gaze(target_deg), start, self.plant.time)
+        goal.duration = self.duration_slope * goal.amplitude_deg + self.duration_intercept
+        self.goal = goal
+        return goal
+
+    @staticmethod
+    def _check_gaze(g) -> np.ndarray:
+        g = np.asarray(g, dtype=float)
+        if g.shape != (2,) or not np.all(np.isfinite(g)) or np.any(np.abs(g) > 50):
+            raise ValueError(f"gaze must be 2 finite angles (horizontal, vertical) within +/-50 deg, got {g!r}")
+        return g
+
+    def desired(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Desired orientation (quaternion) and angular velocity (deg/s, head frame) at time t."""
+        g = self.goal
+        if g.kind == "fixation":
+            return kin.listing_quat(*g.target_deg), np.zeros(3)
+        s = (t - g.t0) / g.duration
+        pos, vel = minimum_jerk(s)
+        q = kin.listing_quat(*(g.start_deg + pos * (g.target_deg - g.start_deg)))
+        if vel == 0.0:
+            return q, np.zeros(3)
+        ds = 1e-4
+        q2 = kin.listing_quat(*(g.start_deg + minimum_jerk(min(s + ds, 1.0))[0] * (g.target_deg - g.start_deg)))
+        q1 = kin.listing_quat(*(g.start_deg + minimum_jerk(max(s - ds, 0.0))[0] * (g.target_deg - g.start_deg)))
+        dt = (min(s + ds, 1.0) - max(s - ds, 0.0)) * g.duration
+        omega = kin.quat_to_rotvec(kin.quat_multiply(q2, _conj(q1))) / dt
+        return q, omega
+
+    # ------------------------------------------------------------------ prediction
+    def _head_velocity(self, d: mujoco.MjData) -> np.ndarray:
+        q = d.qpos[self._ball_qpos : self._ball_qpos + 4]
+        return kin.quat_to_matrix(q) @ d.qvel[self._ball_dof : self._ball_dof + 3] * _R2D
+
+    def linearize(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(c, B, base)`` with ``v_eye(A) = c + B @ A`` (deg/s, head frame) at the horizon end."""
+        plant, d, m = self.plant, self._scratch, self.plant.model
+        state = plant.get_state()
+        base = plant.innervation
+        V = np.empty((9, 3))
+        deltas = np.where(base + self.perturbation <= 1.0, self.perturbation, -self.perturbation)
+        for k in range(9):
+            mujoco.mj_setState(m, d, state, _STATE)
+            if k:
+                d.ctrl[k - 1] = base[k - 1] + deltas[k - 1]
+            for _ in range(self.n_horizon):
+                mujoco.mj_step(m, d)
+            V[k] = self._head_velocity(d)
+        B = (V[1:] - V[0]).T / deltas
+        c = V[0] - B @ base
+        return c, B, base
+
+    # ------------------------------------------------------------------ decision
+    def target_velocity(self) -> np.ndarray:
+        """v_target (deg/s, head frame) for the current state and goal."""
+        plant = self.plant
+        q = plant.quaternion
+        q_now, _ = self.desired(plant.time)
+        _, omega_ahead = self.desired(plant.time + self.horizon)
+        if self.torsion == "listing":
+            err = kin.quat_to_rotvec(kin.quat_multiply(q_now, _conj(q)))
+        else:  # rotate the line of sight onto the desired one; torsion is not an error
+            g, gd = kin.gaze_direction(q), kin.gaze_direction(q_now)
+            axis = np.cross(g, gd)
+            s = np.linalg.norm(axis)
+            err = np.zeros(3) if s < 1e-12 else axis / s * math.degrees(math.atan2(s, float(g @ gd)))
+        return omega_ahead + self.position_gain * err
+
+    def weight_matrix(self) -> np.ndarray:
+        if self.torsion == "listing":
+            return self.w_x * np.eye(3)
+        g = self.plant.gaze_direction
+        return self.w_x * (np.eye(3) - np.outer(g, g))
+
+    def in_saccade(self) -> bool:
+        return self.plant.eye_speed_deg_s >= self.saccade_speed
+
+    def compute(self) -> np.ndarray:
+        """Solve the QP at the current plant state; returns the 8 innervations (never NaN)."""
+        c, B, _ = self.linearize()
+        v_t = self.target_velocity()
+        W = self.weight_matrix()
+        constrained = self.differential_constraint and not self.in_saccade()
+        info = {"constrained": constrained, "v_target_deg_s": v_t}
+        if not (np.all(np.isfinite(B)) and np.all(np.isfinite(c)) and np.all(np.isfinite(v_t))):
+            return self._fallback(info, "non-finite prediction")
+        H = 2.0 * (self.w_a * np.eye(8) + B.T @ W @ B)
+        f = 2.0 * B.T @ W @ (c - v_t)
+        lower, upper = np.zeros(8), np.ones(8)
+        if constrained:
+            A = self._A_con
+            bupper = np.concatenate([upper, [np.inf, np.inf]])
+            blower = np.concatenate([lower, [self.differential, self.differential]])
+        else:
+            A = np.zeros((0, 8))
+            bupper, blower = upper, lower
+        sense = np.zeros(len(bupper), dtype=np.int32)
+        try:
+            x, _, exitflag, _ = daqp.solve(H, f, A, bupper, blower, sense, primal_start=self._last.copy())
+        except Exception as e:  # the solver raising is a failed solve, not a crash
+            return self._fallback(info, f"solver error: {e}")
+        if exitflag != 1 or not np.all(np.isfinite(x)):
+            return self._fallback(info, f"daqp exitflag {exitflag}")
+        x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+        self._last, self._last_ok = x, True
+        info.update(status="optimal", v_pred_deg_s=c + B @ x)
+        self.last_info = info
+        return x
+
+    def _fallback(self, info: dict, reason: str) -> np.ndarray:
+        info.update(status=f"fallback: {reason}", v_pred_deg_s=None)
+        self.last_info = info
+        return self._last.copy()
+
+    def step(self) -> np.ndarray:
+        """Decide, apply for one control interval, advance the plant; returns the innervation."""
+        a = self.compute()
+        self.plant.set_innervation(a)
+        self.plant.step(self.n_interval)
+        return a
+
+
+def _conj(q: np.ndarray) -> np.ndarray:
+    return np.array([q[0], -q[1], -q[2], -q[3]])
