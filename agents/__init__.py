@@ -1,5 +1,8 @@
-"""Controllers that drive the plant: the paper's QP controller and learned policies.
+"""Controllers that drive the plant: the paper's QP controller (and, later, learned policies).
 
-Empty until the controller issue (#3) and the training issue (#5) land; kept as a package so
-the layout of the design card (oculomotor_env/, agents/, training/) is installed from day one.
+They use the plant; the plant knows nothing about them.
 """
+
+from agents.qp import Goal, QPController, minimum_jerk
+
+__all__ = ["QPController", "Goal", "minimum_jerk"]

@@ -18,8 +18,10 @@ perturbation per strand) give the affine map ``v_eye(A) = c + B A`` by secants. 
 dynamics make the velocity response to an innervation change zero in the first instant; the
 horizon lets the prediction see the force build up through the activation filter (the plant's
 linear first-order activation is exactly affine in ``A``) and the mechanics' response to it. The
-controller applies ``A`` for one control interval (default 2 ms) and solves again (receding
-horizon).
+mechanics' response is concave in ``A`` (force-velocity), so after a first solve the model is
+refined by Broyden secant updates at the solution (``refinements``, default 2, one extra rollout
+each), which makes it exact along the step actually taken. The controller applies ``A`` for
+one control interval (default 2 ms) and solves again (receding horizon).
 
 **Target velocity.** Fixation: zero at the target, plus position feedback
 ``K_p * e`` toward it (``e`` the rotation vector from the current to the target orientation).
@@ -97,6 +99,9 @@ class QPController:
         Seconds between decisions, and the prediction horizon (s).
     duration_slope_ms_per_deg, duration_intercept_ms:
         Saccade duration D = slope * amplitude + intercept (Baloh et al. 1975 main sequence).
+    perturbation, refinements:
+        Secant step of the linearisation (innervation units) and the number of Broyden
+        refinements at the solution (0 = the plain secant model).
     """
 
     def __init__(
@@ -115,6 +120,7 @@ class QPController:
         duration_slope_ms_per_deg: float = 2.7,
         duration_intercept_ms: float = 37.0,
         perturbation: float = 0.05,
+        refinements: int = 2,
     ):
         checks = {
             "w_a": (w_a, 0.0, math.inf, True),
@@ -150,6 +156,9 @@ class QPController:
         self.duration_slope = duration_slope_ms_per_deg * 1e-3
         self.duration_intercept = duration_intercept_ms * 1e-3
         self.perturbation = float(perturbation)
+        if not (isinstance(refinements, int) and 0 <= refinements <= 5):
+            raise ValueError(f"refinements = {refinements!r} must be an integer in [0, 5]")
+        self.refinements = refinements
         self._scratch = mujoco.MjData(plant.model)
         self._ball_qpos, self._ball_dof = plant._ball_qpos, plant._ball_dof
         # constraint rows: OL - GL >= d for LR and MR
@@ -203,23 +212,46 @@ class QPController:
         q = d.qpos[self._ball_qpos : self._ball_qpos + 4]
         return kin.quat_to_matrix(q) @ d.qvel[self._ball_dof : self._ball_dof + 3] * _R2D
 
+    def _rollout(self, state: np.ndarray, innervation: np.ndarray) -> np.ndarray:
+        """Head-frame eye velocity (deg/s) after the horizon with ``innervation`` held."""
+        m, d = self.plant.model, self._scratch
+        mujoco.mj_setState(m, d, state, _STATE)
+        d.ctrl[:8] = innervation
+        for _ in range(self.n_horizon):
+            mujoco.mj_step(m, d)
+        return self._head_velocity(d)
+
     def linearize(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(c, B, base)`` with ``v_eye(A) = c + B @ A`` (deg/s, head frame) at the horizon end."""
-        plant, d, m = self.plant, self._scratch, self.plant.model
-        state = plant.get_state()
-        base = plant.innervation
-        V = np.empty((9, 3))
+        """``(c, B, base)`` with ``v_eye(A) = c + B @ A`` (deg/s, head frame) at the horizon end.
+
+        Secants from the current innervation ``base``: one rollout with ``base`` and one per
+        strand with that strand's innervation moved by ``perturbation``.
+        """
+        state = self.plant.get_state()
+        base = self.plant.innervation
         deltas = np.where(base + self.perturbation <= 1.0, self.perturbation, -self.perturbation)
-        for k in range(9):
-            mujoco.mj_setState(m, d, state, _STATE)
-            if k:
-                d.ctrl[k - 1] = base[k - 1] + deltas[k - 1]
-            for _ in range(self.n_horizon):
-                mujoco.mj_step(m, d)
-            V[k] = self._head_velocity(d)
-        B = (V[1:] - V[0]).T / deltas
-        c = V[0] - B @ base
-        return c, B, base
+        v0 = self._rollout(state, base)
+        B = np.empty((3, 8))
+        for i in range(8):
+            a = base.copy()
+            a[i] += deltas[i]
+            B[:, i] = (self._rollout(state, a) - v0) / deltas[i]
+        self._state, self._v_base = state, v0
+        return v0 - B @ base, B, base
+
+    def refine(self, c: np.ndarray, B: np.ndarray, base: np.ndarray, x: np.ndarray):
+        """Broyden update of the affine model so it is exact at ``base`` and at ``x`` too.
+
+        The plant's response is concave in innervation (force-velocity): one extra rollout at
+        the first solution removes most of the secant error along the step actually taken.
+        """
+        step = x - base
+        n2 = float(step @ step)
+        if n2 < 1e-10:
+            return c, B
+        v_x = self._rollout(self._state, x)
+        B = B + np.outer(v_x - (c + B @ x), step) / n2
+        return self._v_base - B @ base, B
 
     # ------------------------------------------------------------------ decision
     def target_velocity(self) -> np.ndarray:
@@ -248,38 +280,51 @@ class QPController:
 
     def compute(self) -> np.ndarray:
         """Solve the QP at the current plant state; returns the 8 innervations (never NaN)."""
-        c, B, _ = self.linearize()
+        c, B, base = self.linearize()
         v_t = self.target_velocity()
         W = self.weight_matrix()
         constrained = self.differential_constraint and not self.in_saccade()
         info = {"constrained": constrained, "v_target_deg_s": v_t}
-        if not (np.all(np.isfinite(B)) and np.all(np.isfinite(c)) and np.all(np.isfinite(v_t))):
-            return self._fallback(info, "non-finite prediction")
-        H = 2.0 * (self.w_a * np.eye(8) + B.T @ W @ B)
-        f = 2.0 * B.T @ W @ (c - v_t)
-        lower, upper = np.zeros(8), np.ones(8)
-        if constrained:
-            A = self._A_con
-            bupper = np.concatenate([upper, [np.inf, np.inf]])
-            blower = np.concatenate([lower, [self.differential, self.differential]])
-        else:
-            A = np.zeros((0, 8))
-            bupper, blower = upper, lower
-        sense = np.zeros(len(bupper), dtype=np.int32)
-        try:
-            x, _, exitflag, _ = daqp.solve(H, f, A, bupper, blower, sense, primal_start=self._last.copy())
-        except Exception as e:  # the solver raising is a failed solve, not a crash
-            return self._fallback(info, f"solver error: {e}")
-        if exitflag != 1 or not np.all(np.isfinite(x)):
-            return self._fallback(info, f"daqp exitflag {exitflag}")
-        x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+        x = self._solve(c, B, v_t, W, constrained, info)
+        if x is None:
+            return self._fallback(info)
+        for _ in range(self.refinements):
+            c, B = self.refine(c, B, base, x)
+            x_new = self._solve(c, B, v_t, W, constrained, info)
+            if x_new is None:
+                return self._fallback(info)
+            x = x_new
         self._last, self._last_ok = x, True
         info.update(status="optimal", v_pred_deg_s=c + B @ x)
         self.last_info = info
         return x
 
-    def _fallback(self, info: dict, reason: str) -> np.ndarray:
-        info.update(status=f"fallback: {reason}", v_pred_deg_s=None)
+    def _solve(self, c, B, v_t, W, constrained, info) -> np.ndarray | None:
+        if not (np.all(np.isfinite(B)) and np.all(np.isfinite(c)) and np.all(np.isfinite(v_t))):
+            info["reason"] = "non-finite prediction"
+            return None
+        H = 2.0 * (self.w_a * np.eye(8) + B.T @ W @ B)
+        f = 2.0 * B.T @ W @ (c - v_t)
+        if constrained:
+            A = self._A_con
+            bupper = np.concatenate([np.ones(8), [np.inf, np.inf]])
+            blower = np.concatenate([np.zeros(8), [self.differential, self.differential]])
+        else:
+            A = np.zeros((0, 8))
+            bupper, blower = np.ones(8), np.zeros(8)
+        sense = np.zeros(len(bupper), dtype=np.int32)
+        try:
+            x, _, exitflag, _ = daqp.solve(H, f, A, bupper, blower, sense, primal_start=self._last.copy())
+        except Exception as e:  # the solver raising is a failed solve, not a crash
+            info["reason"] = f"solver error: {e}"
+            return None
+        if exitflag != 1 or not np.all(np.isfinite(x)):
+            info["reason"] = f"daqp exitflag {exitflag}"
+            return None
+        return np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+
+    def _fallback(self, info: dict) -> np.ndarray:
+        info.update(status=f"fallback: {info.get('reason', 'unknown')}", v_pred_deg_s=None)
         self.last_info = info
         return self._last.copy()
 

@@ -150,6 +150,38 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_reproduce(args) -> int:
+    from oculomotor_env.analysis.reproduce import reproduce
+
+    positions = np.arange(-30.0, 30.0 + 1e-9, args.step)
+    results = reproduce(args.out, positions=positions, settle=args.settle, params=args.params, progress=not args.quiet)
+    checks = results["checks"]
+    n_pass = sum(1 for c in checks if c["pass"])
+    for c in checks:
+        print(f"  [{'pass' if c['pass'] else 'FAIL'}] {c['name']}: {c['value']} (target {c['target']})")
+    print(f"{n_pass} of {len(checks)} checks pass; wrote {Path(args.out) / 'report.md'}, results.json and figures")
+    return 0
+
+
+def cmd_tune_pulleys(args) -> int:
+    from oculomotor_env.analysis.tune import tune, write_params
+    from oculomotor_env.params import default_params_path, load_params
+
+    params = load_params(args.params)
+    result = tune(args.out, params=params, progress=not args.quiet)
+    best = result["best"]
+    print(f"evaluated {len(result['candidates'])} candidates; best: {best['candidate']}")
+    print(f"  Table 1 mean |sim - empirical| {best['table1_mean_abs_diff_mm']:.3f} mm, suspension forces "
+          f"{best['suspension_min_g']:.2f}-{best['suspension_max_g']:.2f} g, failed: {best['failed'] or 'none'}")
+    print(f"  wrote {Path(args.out) / 'tuning.json'}")
+    if args.write_params:
+        src = args.params or default_params_path()
+        write_params(best["overrides"], src, args.write_params,
+                     "tuned by `oculomotor tune-pulleys` (oculomotor_env/analysis/tune.py); estimate")
+        print(f"  wrote {args.write_params} with the best values")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="oculomotor", description="The bilaminar active-pulley eye plant in MuJoCo.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -169,6 +201,21 @@ def build_parser() -> argparse.ArgumentParser:
     add_params(export)
     export.set_defaults(func=cmd_model_export)
 
+    rep = sub.add_parser("reproduce", help="reproduce the paper's figures, Table 1 and torsion, with checks")
+    add_params(rep)
+    rep.add_argument("--out", default="docs/reproduction", help="output folder (default docs/reproduction)")
+    rep.add_argument("--step", type=float, default=5.0, help="horizontal position step of Figures 2-3, deg (default 5)")
+    rep.add_argument("--settle", type=float, default=0.3, help="fixation settling time, s (default 0.3)")
+    rep.add_argument("--quiet", action="store_true", help="no progress bar")
+    rep.set_defaults(func=cmd_reproduce)
+
+    tun = sub.add_parser("tune-pulleys", help="grid-search the pulley suspensions against Table 1 and Figure 3")
+    add_params(tun)
+    tun.add_argument("--out", default="docs/tuning", help="output folder for tuning.json (default docs/tuning)")
+    tun.add_argument("--write-params", default=None, help="write a parameter TOML with the best values")
+    tun.add_argument("--quiet", action="store_true", help="no progress bar")
+    tun.set_defaults(func=cmd_tune_pulleys)
+
     sim = sub.add_parser("simulate", help="a short open-loop simulation that prints what it did")
     add_params(sim)
     sim.add_argument("--tonic", type=float, default=0.12, help="tonic innervation of all strands, 0-1 (default 0.12)")
@@ -186,6 +233,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if getattr(args, "pulse_ms", 1.0) is not None and not 0.0 < getattr(args, "pulse_ms", 1.0) <= 200.0:
         print(f"error: --pulse-ms {args.pulse_ms} is outside (0, 200] ms", file=sys.stderr)
+        return 2
+    if getattr(args, "step", 5.0) is not None and not 0.5 <= getattr(args, "step", 5.0) <= 30.0:
+        print(f"error: --step {args.step} is outside [0.5, 30] deg", file=sys.stderr)
+        return 2
+    if getattr(args, "settle", 0.3) is not None and not 0.05 <= getattr(args, "settle", 0.3) <= 5.0:
+        print(f"error: --settle {args.settle} is outside [0.05, 5] s", file=sys.stderr)
         return 2
     try:
         return int(args.func(args) or 0)

@@ -1,19 +1,29 @@
-"""The README matches the code: parameter table, set-up commands, CI."""
+"""The README matches the code and the committed results: generated blocks, set-up commands, CI."""
 
+import json
 import re
 from pathlib import Path
 
-from oculomotor_env.cli import params_markdown
-from oculomotor_env.params import load_params
+from oculomotor_env.analysis.readme import RESULTS, blocks, render
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 
 
-def test_readme_parameter_table_matches_file():
-    block = re.search(r"<!-- params:start -->\n(.*)\n<!-- params:end -->", README, re.S)
-    assert block, "parameter table markers missing"
-    assert block.group(1) == params_markdown(load_params()), "regenerate with: oculomotor model info --markdown"
+def test_readme_generated_blocks_are_current():
+    generated = blocks(json.loads(RESULTS.read_text()))
+    assert set(generated) == {"params", "table1", "fails"}
+    for name in generated:
+        assert f"<!-- {name}:start -->" in README, name
+    assert render(README, generated) == README, "regenerate with: python -m oculomotor_env.analysis.readme"
+
+
+def test_committed_results_have_every_figure():
+    r = json.loads(RESULTS.read_text())
+    assert r["checks"]
+    for f in ("figure1_paths.png", "figure2_innervation.png", "figure3_tensions.png", "figure4_saccade.png"):
+        assert (RESULTS.parent / f).exists()
+        assert f"docs/reproduction/{f}" in README
 
 
 def test_ci_runs_the_readme_test_command():
@@ -22,4 +32,4 @@ def test_ci_runs_the_readme_test_command():
     test_command = commands[1].strip()
     assert "pytest" in test_command
     assert test_command in (ROOT / ".ci" / "run").read_text()
-    assert "oculomotor simulate" in commands[0]
+    assert commands[0].strip().endswith("oculomotor reproduce")

@@ -1,0 +1,1 @@
+"""Analysis on top of the plant and controllers: the paper reproduction, metrics, figures."""

@@ -1,0 +1,60 @@
+"""Keep the README's generated blocks equal to the code and the committed results.
+
+``python -m oculomotor_env.analysis.readme`` rewrites the blocks between ``<!-- name:start -->``
+and ``<!-- name:end -->``; ``tests/test_docs.py`` fails when they are stale.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = ROOT / "docs" / "reproduction" / "results.json"
+
+
+def blocks(results: dict | None = None) -> dict[str, str]:
+    from oculomotor_env.cli import params_markdown
+    from oculomotor_env.params import load_params
+
+    out = {"params": params_markdown(load_params())}
+    if results is None and RESULTS.exists():
+        results = json.loads(RESULTS.read_text())
+    if results is not None:
+        t1, emp, paper = results["table1"], results["table1_empirical"], results["table1_paper"]
+        keys = [(m, k) for m in ("LR", "MR") for k in ("supraduction_mm", "infraduction_mm")]
+
+        def mad(tab):
+            return sum(abs(tab[m][k] - emp[m][k]) for m, k in keys) / len(keys)
+
+        rows = ["| | LR supra | LR infra | MR supra | MR infra | mean abs diff vs empirical |", "|---|---|---|---|---|---|"]
+        for name, tab in (("empirical (Clark et al. 2000)", emp), ("paper's model", paper), ("this model", t1)):
+            diff = "-" if tab is emp else f"{mad(tab):.2f}"
+            rows.append(f"| {name} | " + " | ".join(f"{tab[m][k]:.2f}" for m, k in keys) + f" | {diff} |")
+        out["table1"] = "\n".join(rows)
+        checks = results["checks"]
+        out["fails"] = f"{sum(1 for c in checks if c['pass'])} of {len(checks)}"
+    return out
+
+
+def render(text: str, generated: dict[str, str]) -> str:
+    for name, body in generated.items():
+        pattern = re.compile(rf"<!-- {name}:start -->(.*?)<!-- {name}:end -->", re.S)
+        m = pattern.search(text)
+        if m is None:
+            continue
+        multiline = "\n" in m.group(0) or "\n" in body
+        repl = f"<!-- {name}:start -->\n{body}\n<!-- {name}:end -->" if multiline else f"<!-- {name}:start -->{body}<!-- {name}:end -->"
+        text = text[: m.start()] + repl + text[m.end():]
+    return text
+
+
+def main() -> None:
+    path = ROOT / "README.md"
+    path.write_text(render(path.read_text(), blocks()))
+    print(f"updated {path}")
+
+
+if __name__ == "__main__":
+    main()

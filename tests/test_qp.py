@@ -1,0 +1,172 @@
+"""The paper's QP controller: prediction accuracy, constraints, convergence, fallback."""
+
+import numpy as np
+import pytest
+
+import agents.qp as qp_module
+from agents import QPController
+from oculomotor_env.model import STRANDS
+from oculomotor_env.plant import Plant
+
+LR_GL, LR_OL, MR_GL, MR_OL = (STRANDS.index(n) for n in ("LR_GL", "LR_OL", "MR_GL", "MR_OL"))
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return Plant()
+
+
+def test_prediction_matches_simulation_on_random_states(plant):
+    """v_eye(A) = c + B A against the simulated velocity after the horizon, A held.
+
+    Random states: fixations at random gazes and random saccades, sampled at every decision.
+    Tolerance, stated up front: |predicted - simulated| <= 5% of the velocity change the
+    innervation causes (relative to the current velocity) + 1 deg/s, at every sample.
+    """
+    ctrl = QPController(plant)
+    rng = np.random.default_rng(5)
+    errors, allowed = [], []
+    for _ in range(3):
+        g0 = rng.uniform(-20, 20, 2)
+        plant.reset(gaze_deg=g0)
+        ctrl.fixate(g0)
+        for _ in range(30):
+            ctrl.step()
+        ctrl.saccade(np.clip(g0 + rng.uniform(-25, 25, 2), -30, 30))
+        for _ in range(45):
+            state = plant.get_state()
+            a = ctrl.compute()
+            predicted = ctrl.last_info["v_pred_deg_s"]
+            v_now = plant.angular_velocity_deg_s
+            plant.set_innervation(a)
+            plant.step(ctrl.n_horizon)
+            simulated = plant.angular_velocity_deg_s
+            errors.append(np.linalg.norm(predicted - simulated))
+            allowed.append(0.05 * np.linalg.norm(simulated - v_now) + 1.0)
+            plant.set_state(state)
+            plant.set_innervation(a)
+            plant.step(ctrl.n_interval)
+    errors, allowed = np.array(errors), np.array(allowed)
+    assert np.all(errors <= allowed), (errors.max(), errors[errors > allowed])
+    assert np.median(errors) < 0.5
+
+
+def test_secant_model_is_affine_in_innervation(plant):
+    """Without refinement the model is the secant one: exact at the perturbation points."""
+    ctrl = QPController(plant, refinements=0)
+    plant.reset(gaze_deg=(10, 5), innervation=np.full(8, 0.1))
+    plant.step(50)
+    c, B, base = ctrl.linearize()
+    state = plant.get_state()
+    for i in (0, 4):
+        a = base.copy()
+        a[i] += ctrl.perturbation
+        plant.set_innervation(a)
+        plant.step(ctrl.n_horizon)
+        assert plant.angular_velocity_deg_s == pytest.approx(c + B @ a, abs=1e-6)
+        plant.set_state(state)
+
+
+def _assert_constraints(ctrl, a):
+    assert np.all(a >= 0.0) and np.all(a <= 1.0) and np.all(np.isfinite(a))
+    if ctrl.last_info["constrained"]:
+        assert a[LR_OL] - a[LR_GL] >= 0.05 - 1e-6
+        assert a[MR_OL] - a[MR_GL] >= 0.05 - 1e-6
+
+
+def test_constraints_hold_at_every_step_of_fixation_and_saccade(plant):
+    ctrl = QPController(plant)
+    plant.reset()
+    ctrl.fixate((0, 0))
+    n_constrained = n_free = 0
+    for _ in range(60):
+        _assert_constraints(ctrl, ctrl.step())
+    ctrl.saccade((25, 0))
+    for _ in range(150):
+        a = ctrl.step()
+        _assert_constraints(ctrl, a)
+        speed = plant.eye_speed_deg_s
+        n_constrained += ctrl.last_info["constrained"]
+        n_free += not ctrl.last_info["constrained"]
+    assert n_free > 10 and n_constrained > 10  # the constraint is off during the main course only
+    assert abs(plant.fick_deg[0] - 25) < 0.5 and speed < 5
+
+
+@pytest.mark.parametrize("h", [-30, -20, -10, 0, 10, 20, 30])
+def test_fixation_converges(plant, h):
+    ctrl = QPController(plant)
+    plant.reset(gaze_deg=(h, 0))
+    ctrl.fixate((h, 0))
+    for _ in range(150):  # 0.3 s
+        ctrl.step()
+    assert plant.fick_deg[:2] == pytest.approx([h, 0], abs=0.1)
+    assert plant.eye_speed_deg_s < 1.0
+    assert abs(plant.torsion_deg) < 0.5  # Listing mode
+    assert ctrl.last_info["status"] == "optimal"
+
+
+def test_unconstrained_control_condition_drops_orbital_layers(plant):
+    ctrl = QPController(plant, differential_constraint=False)
+    plant.reset(gaze_deg=(20, 0))
+    ctrl.fixate((20, 0))
+    for _ in range(150):
+        a = ctrl.step()
+    assert not ctrl.last_info["constrained"]
+    # OL strands have no direct globe torque: without the constraint the QP barely uses them
+    assert a[LR_OL] < a[LR_GL] and a[LR_OL] < 0.05
+
+
+def test_free_torsion_mode_tracks_only_the_line_of_sight(plant):
+    ctrl = QPController(plant, torsion="free")
+    plant.reset(gaze_deg=(0, 25))
+    ctrl.fixate((0, 25))
+    W = ctrl.weight_matrix()
+    assert W @ plant.gaze_direction == pytest.approx(np.zeros(3), abs=1e-12)
+    for _ in range(150):
+        ctrl.step()
+    assert plant.fick_deg[:2] == pytest.approx([0, 25], abs=0.2)
+
+
+def test_failed_solve_falls_back_to_safe_action(plant, monkeypatch):
+    ctrl = QPController(plant)
+    plant.reset()
+    ctrl.fixate((0, 0))
+    good = ctrl.step()
+    monkeypatch.setattr(qp_module.daqp, "solve", lambda *a, **k: (np.full(8, np.nan), 0.0, -1, {}))
+    a = ctrl.compute()
+    assert np.array_equal(a, good)  # the previous innervation, never NaN
+    assert ctrl.last_info["status"].startswith("fallback")
+
+    def boom(*a, **k):
+        raise RuntimeError("solver crashed")
+
+    monkeypatch.setattr(qp_module.daqp, "solve", boom)
+    a = ctrl.compute()
+    assert np.all(np.isfinite(a)) and "solver crashed" in ctrl.last_info["status"]
+    fresh = QPController(plant)
+    assert np.array_equal(fresh.compute(), np.zeros(8))  # before any success: zero innervation
+
+
+def test_bad_arguments(plant):
+    with pytest.raises(ValueError, match=r"w_x = -1 is outside \(0, inf\]"):
+        QPController(plant, w_x=-1)
+    with pytest.raises(ValueError, match="torsion = 'none'"):
+        QPController(plant, torsion="none")
+    with pytest.raises(ValueError, match="horizon"):
+        QPController(plant, horizon=0.001, control_interval=0.004)
+    ctrl = QPController(plant)
+    with pytest.raises(ValueError, match="gaze must be 2 finite angles"):
+        ctrl.fixate((np.nan, 0))
+
+
+def test_saccade_profile_duration_follows_main_sequence(plant):
+    ctrl = QPController(plant)
+    plant.reset()
+    goal = ctrl.saccade((20, 0))
+    assert goal.amplitude_deg == pytest.approx(20.0, abs=1e-6)
+    assert goal.duration == pytest.approx((2.7 * 20 + 37) * 1e-3)
+    q_end, w_end = ctrl.desired(goal.t0 + goal.duration + 0.01)
+    assert np.linalg.norm(w_end) == 0.0
+    _, w_mid = ctrl.desired(goal.t0 + goal.duration / 2)
+    # minimum jerk peaks at 1.875 x the mean velocity
+    assert np.linalg.norm(w_mid) == pytest.approx(1.875 * 20 / goal.duration, rel=1e-3)
