@@ -4,5 +4,6 @@ They use the plant; the plant knows nothing about them.
 """
 
 from agents.qp import Goal, QPController, minimum_jerk
+from agents.qp_policy import QPPolicy
 
-__all__ = ["QPController", "Goal", "minimum_jerk"]
+__all__ = ["QPController", "QPPolicy", "Goal", "minimum_jerk"]

@@ -5,11 +5,38 @@ The plant (:class:`oculomotor_env.plant.Plant`) is the physics: globe, eight Hil
 each. It knows nothing about reinforcement learning.
 """
 
-from oculomotor_env.model import STRANDS, SUSPENSIONS, build_plant_model
-from oculomotor_env.params import ParameterError, PlantParams, load_params
-from oculomotor_env.plant import Plant, PlantDivergenceError
+import os as _os
+import sys as _sys
+
+# Headless Linux: render offscreen with EGL unless the user chose a backend. MuJoCo reads
+# MUJOCO_GL when it is first imported, so this must run before `import mujoco`.
+if (
+    _sys.platform.startswith("linux")
+    and "MUJOCO_GL" not in _os.environ
+    and not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY"))
+    and "mujoco" not in _sys.modules
+):
+    _os.environ["MUJOCO_GL"] = "egl"
+
+from oculomotor_env.model import STRANDS, SUSPENSIONS, build_plant_model  # noqa: E402
+from oculomotor_env.params import ParameterError, PlantParams, load_params  # noqa: E402
+from oculomotor_env.plant import Plant, PlantDivergenceError  # noqa: E402
 
 __version__ = "0.1.0"
+
+
+def _register() -> None:
+    import gymnasium
+
+    for env_id, entry, steps in (
+        ("Oculomotor/Fixation-v0", "oculomotor_env.envs:FixationEnv", 100),
+        ("Oculomotor/Saccade-v0", "oculomotor_env.envs:SaccadeEnv", 80),
+    ):
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry, max_episode_steps=steps)
+
+
+_register()
 
 __all__ = [
     "Plant",

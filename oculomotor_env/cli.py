@@ -182,6 +182,61 @@ def cmd_tune_pulleys(args) -> int:
     return 0
 
 
+def cmd_record(args) -> int:
+    import gymnasium as gym
+
+    try:
+        import imageio.v2 as imageio
+    except ImportError:
+        print("error: recording needs imageio and imageio-ffmpeg: pip install 'oculomotor-env[video]'", file=sys.stderr)
+        return 2
+    env_id = {"fixation": "Oculomotor/Fixation-v0", "saccade": "Oculomotor/Saccade-v0"}[args.task]
+    env = gym.make(env_id, render_mode="rgb_array", width=args.width, height=args.height, camera_name=args.camera)
+    if args.policy == "qp":
+        from agents import QPPolicy
+
+        policy = QPPolicy(env)
+    else:
+        policy = None
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.stem + ".tmp" + out.suffix)
+    fps = args.fps
+    summary = []
+    with imageio.get_writer(tmp, fps=fps, macro_block_size=1) as writer:
+        for ep in range(args.episodes):
+            obs, info = env.reset(seed=args.seed + ep)
+            writer.append_data(env.render())
+            done = False
+            while not done:
+                if policy is None:
+                    action = env.action_space.sample()
+                else:
+                    action, _ = policy.predict(obs, deterministic=True)
+                obs, r, term, trunc, info = env.step(action)
+                writer.append_data(env.render())
+                done = term or trunc
+            summary.append(info)
+            print(f"episode {ep}: target {np.round(info['target_deg'], 1).tolist()} deg, final error "
+                  f"{info['gaze_error_deg']:.2f} deg, success {info['is_success']}")
+    tmp.replace(out)
+    slow = 1.0 / (fps * env.unwrapped.control_interval)
+    print(f"wrote {out} ({args.episodes} episodes, {fps} fps = {slow:.0f}x slow motion)")
+    env.close()
+    return 0
+
+
+def cmd_cache_start_states(args) -> int:
+    from oculomotor_env.envs.start_states import ship_default_states
+
+    n = int(np.floor(args.range / args.grid + 1e-9))
+    axis = np.arange(-n, n + 1) * args.grid
+    gazes = [(float(h), 0.0) for h in axis] + [(float(h), float(v)) for h in axis for v in axis if v != 0.0]
+    path = ship_default_states(gazes)
+    print(f"wrote {path} ({len(gazes)} settled fixation states)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="oculomotor", description="The bilaminar active-pulley eye plant in MuJoCo.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -216,6 +271,23 @@ def build_parser() -> argparse.ArgumentParser:
     tun.add_argument("--quiet", action="store_true", help="no progress bar")
     tun.set_defaults(func=cmd_tune_pulleys)
 
+    rec = sub.add_parser("record", help="write a video of a policy on a task (needs the video extra)")
+    rec.add_argument("--policy", choices=["qp", "random"], default="qp")
+    rec.add_argument("--task", choices=["fixation", "saccade"], default="saccade")
+    rec.add_argument("--out", default="saccade_qp.mp4", help="output .mp4 (default saccade_qp.mp4)")
+    rec.add_argument("--episodes", type=int, default=3)
+    rec.add_argument("--seed", type=int, default=0)
+    rec.add_argument("--fps", type=int, default=50, help="frames per second of the video (one frame per action)")
+    rec.add_argument("--camera", choices=["lateral", "oblique"], default="lateral")
+    rec.add_argument("--width", type=int, default=480)
+    rec.add_argument("--height", type=int, default=360)
+    rec.set_defaults(func=cmd_record)
+
+    cache = sub.add_parser("cache-start-states", help="(developers) compute the packaged settled-fixation states")
+    cache.add_argument("--grid", type=float, default=5.0, help="grid spacing, deg (default 5, as the envs)")
+    cache.add_argument("--range", type=float, default=30.0, help="grid half-width, deg (default 30)")
+    cache.set_defaults(func=cmd_cache_start_states)
+
     sim = sub.add_parser("simulate", help="a short open-loop simulation that prints what it did")
     add_params(sim)
     sim.add_argument("--tonic", type=float, default=0.12, help="tonic innervation of all strands, 0-1 (default 0.12)")
@@ -239,6 +311,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if getattr(args, "settle", 0.3) is not None and not 0.05 <= getattr(args, "settle", 0.3) <= 5.0:
         print(f"error: --settle {args.settle} is outside [0.05, 5] s", file=sys.stderr)
+        return 2
+    if getattr(args, "episodes", 1) is not None and not 1 <= getattr(args, "episodes", 1) <= 1000:
+        print(f"error: --episodes {args.episodes} is outside [1, 1000]", file=sys.stderr)
+        return 2
+    if getattr(args, "fps", 50) is not None and not 1 <= getattr(args, "fps", 50) <= 240:
+        print(f"error: --fps {args.fps} is outside [1, 240]", file=sys.stderr)
         return 2
     try:
         return int(args.func(args) or 0)

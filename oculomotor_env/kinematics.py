@@ -51,8 +51,8 @@ _D2R = math.pi / 180.0
 
 def quat_normalize(q) -> np.ndarray:
     q = np.asarray(q, dtype=float)
-    n = np.linalg.norm(q)
-    if not np.isfinite(n) or n == 0:
+    n = math.sqrt(float(q @ q))
+    if not math.isfinite(n) or n == 0:
         raise ValueError(f"quaternion {q} has no finite non-zero norm")
     q = q / n
     return q if q[0] >= 0 else -q
@@ -114,7 +114,11 @@ def gaze_direction(q) -> np.ndarray:
 
 def fick_angles(q) -> np.ndarray:
     """(horizontal, vertical, torsion) Fick angles in degrees, anatomical signs."""
-    R = quat_to_matrix(q)
+    return fick_from_matrix(quat_to_matrix(q))
+
+
+def fick_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Fick angles (deg) of a rotation matrix (eye -> head frame)."""
     g = R[:, 0]
     horizontal = -math.atan2(g[1], g[0])
     vertical = math.asin(max(-1.0, min(1.0, g[2])))

@@ -133,6 +133,14 @@ def pulley_frame(origin: np.ndarray, pulley: np.ndarray, insertion: np.ndarray) 
     return PulleyFrame(centre=pulley.copy(), axes=np.column_stack([axial, up, outward]))
 
 
+def _look_at(target, eye) -> np.ndarray:
+    """Camera quaternion looking from ``eye`` at ``target`` with the head's z up."""
+    back = _unit(np.asarray(eye, float) - np.asarray(target, float))  # camera z points backwards
+    right = _unit(np.cross([0.0, 0.0, 1.0], back))
+    up = np.cross(back, right)
+    return _mat2quat(np.column_stack([right, up, back]))
+
+
 def _mat2quat(mat: np.ndarray) -> np.ndarray:
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, mat.flatten())
@@ -369,14 +377,12 @@ def build_plant_model(params: PlantParams | None = None) -> PlantModel:
         a.biasprm = bias
         a.ctrllimited = False
 
-    # cameras look along their -z; "lateral" views the right eye from the temporal side
-    for cam, pos, x_axis, y_axis in (
-        ("lateral", [-0.008, -0.10, 0.0], [1, 0, 0], [0, 0, 1]),
-        ("oblique", [0.06, -0.07, 0.05], [0.76, 0.65, 0], [-0.3, 0.35, 0.89]),
-    ):
-        x = _unit(np.asarray(x_axis, float))
-        y = _unit(np.asarray(y_axis, float) - np.dot(y_axis, x) * x)
-        world.add_camera(name=cam, pos=pos, quat=list(_mat2quat(np.column_stack([x, y, np.cross(x, y)]))))
+    # cameras look at the orbit centre from the temporal side ("lateral", the paper's Fig. 5 view)
+    # and from front-temporal-above ("oblique")
+    for cam, eye_pos in (("lateral", [-0.012, -0.085, 0.0]), ("oblique", [0.045, -0.055, 0.04])):
+        world.add_camera(name=cam, pos=eye_pos, quat=list(_look_at([-0.012, 0.0, 0.0], eye_pos)))
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
 
     model = spec.compile()
     # actuators follow creation order: MUSCLES order with GL before OL = STRANDS order

@@ -10,6 +10,7 @@ Conventions (frame, Fick/Helmholtz, Listing torsion): :mod:`oculomotor_env.kinem
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -89,6 +90,7 @@ class Plant:
         self._pulley_site = np.array([m.site(f"{mu}_pulley").id for mu in LAYERED_MUSCLES])
         self._insertion_site = np.array([m.site(f"{mu}_insertion").id for mu in MUSCLES])
         self._tube_body = np.array([m.body(f"{mu}_tube").id for mu in LAYERED_MUSCLES])
+        self._globe_body = m.body("globe").id
         self._act_adr = np.array([m.actuator_actadr[i] for i in range(self.n_strands)])
         self._has_act = bool(np.all(self._act_adr >= 0))
         self._warn_ids = [int(w) for w in _INSTABILITY_WARNINGS]
@@ -219,13 +221,18 @@ class Plant:
         return self.data.qpos[self._ball_qpos : self._ball_qpos + 4].copy()
 
     @property
+    def rotation_matrix(self) -> np.ndarray:
+        """Eye orientation as a rotation matrix (columns: eye axes in the head frame), a copy."""
+        return self.data.xmat[self._globe_body].reshape(3, 3).copy()
+
+    @property
     def rotation_vector_deg(self) -> np.ndarray:
         return kin.quat_to_rotvec(self.quaternion)
 
     @property
     def fick_deg(self) -> np.ndarray:
         """(horizontal, vertical, torsion), deg: abduction, elevation, extorsion > 0."""
-        return kin.fick_angles(self.quaternion)
+        return kin.fick_from_matrix(self.data.xmat[self._globe_body].reshape(3, 3))
 
     @property
     def helmholtz_deg(self) -> np.ndarray:
@@ -233,18 +240,21 @@ class Plant:
 
     @property
     def gaze_direction(self) -> np.ndarray:
-        return kin.gaze_direction(self.quaternion)
+        """Unit line of sight in the head frame."""
+        return self.data.xmat[self._globe_body][[0, 3, 6]].copy()
 
     @property
     def torsion_deg(self) -> float:
         """Torsion relative to Listing's plane, deg (extorsion > 0)."""
-        return kin.listing_torsion(self.quaternion)
+        q = self.data.qpos[self._ball_qpos : self._ball_qpos + 4]
+        sign = 1.0 if q[0] >= 0 else -1.0
+        return 2.0 * math.atan2(sign * q[1], sign * q[0]) * _R2D
 
     @property
     def angular_velocity_deg_s(self) -> np.ndarray:
         """Eye angular velocity in the head frame (MuJoCo axes x, y, z), deg/s."""
         w_local = self.data.qvel[self._ball_dof : self._ball_dof + 3]
-        return kin.quat_to_matrix(self.quaternion) @ w_local * _R2D
+        return self.data.xmat[self._globe_body].reshape(3, 3) @ w_local * _R2D
 
     @property
     def eye_speed_deg_s(self) -> float:
@@ -331,7 +341,7 @@ class Plant:
         +z adduction, -y elevation, +x extorsion (right eye).
         """
         J = self.tendon_jacobian()[self._strand_tendon, self._ball_dof : self._ball_dof + 3]
-        R = kin.quat_to_matrix(self.quaternion)
+        R = self.data.xmat[self._globe_body].reshape(3, 3)
         return -(J @ R.T) * _M2MM
 
     def summary(self) -> dict:

@@ -1,0 +1,50 @@
+"""The paper's QP controller as a policy with the stable-baselines3 ``predict`` signature.
+
+``QPPolicy(env)`` reads the plant state and the task's target from the environment it is given
+(the QP needs the full physical state, which it linearises: it is a *privileged* baseline, not
+an observation-based one). It works on the raw env and through Gymnasium wrappers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.qp import QPController
+
+
+class QPPolicy:
+    """``predict(observation, state=None, episode_start=None, deterministic=True) -> (action, state)``.
+
+    For Saccade-v0 a saccade toward ``info["target_deg"]`` starts at the first call of each
+    episode (detected from the env's step counter, or ``episode_start``); for Fixation-v0 the
+    controller holds the target. The action respects the env's ``action_mode``.
+    """
+
+    def __init__(self, env, **controller_kwargs):
+        base = env.unwrapped
+        if not hasattr(base, "plant"):
+            raise TypeError(f"QPPolicy needs an oculomotor env (with a plant), got {type(base).__name__}")
+        self.env = base
+        kwargs = {"control_interval": base.control_interval, "horizon": max(0.010, base.control_interval)}
+        kwargs.update(controller_kwargs)
+        self.controller = QPController(base.plant, **kwargs)
+        self._episode_marker = None
+
+    def _new_episode(self) -> None:
+        env = self.env
+        target = tuple(float(x) for x in env.target_deg)
+        if type(env).__name__ == "SaccadeEnv":
+            self.controller.saccade(target)
+        else:
+            self.controller.fixate(target)
+        self._episode_marker = id(env.target_deg)
+
+    def predict(self, observation=None, state=None, episode_start=None, deterministic: bool = True):
+        env = self.env
+        starting = env._steps == 0 or (episode_start is not None and bool(np.any(episode_start)))
+        if starting or self._episode_marker != id(env.target_deg):
+            self._new_episode()
+        a = self.controller.compute()
+        if env.action_mode == "symmetric":
+            a = 2.0 * a - 1.0
+        return a.astype(np.float32), state
