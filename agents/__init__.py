@@ -6,4 +6,12 @@ They use the plant; the plant knows nothing about them.
 from agents.qp import Goal, QPController, minimum_jerk
 from agents.qp_policy import QPPolicy
 
-__all__ = ["QPController", "QPPolicy", "Goal", "minimum_jerk"]
+
+def load_policy(path):
+    """Load a trained agent as a policy (see :func:`agents.learned.load_policy`)."""
+    from agents.learned import load_policy as _load
+
+    return _load(path)
+
+
+__all__ = ["QPController", "QPPolicy", "Goal", "minimum_jerk", "load_policy"]

@@ -237,6 +237,28 @@ def cmd_cache_start_states(args) -> int:
     return 0
 
 
+def cmd_train(args) -> int:
+    try:
+        from training.train import parse_env_kwargs, train
+    except ImportError as e:
+        print(f"error: training needs the train extra ({e}): pip install -e '.[train]' -c constraints.txt", file=sys.stderr)
+        return 2
+    if args.resume is None and args.task is None:
+        print("error: --task is required unless --resume is given", file=sys.stderr)
+        return 2
+    try:
+        out = train(task=args.task, algo=args.algo, timesteps=args.timesteps, seed=args.seed, config=args.config,
+                    out=args.out, resume=args.resume, env_kwargs_override=parse_env_kwargs(args.env_kwargs),
+                    n_envs=args.n_envs, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
+                    checkpoint_freq=args.checkpoint_freq, progress=not args.quiet,
+                    command="oculomotor " + " ".join(sys.argv[1:]))
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"done: {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="oculomotor", description="The bilaminar active-pulley eye plant in MuJoCo.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -288,6 +310,22 @@ def build_parser() -> argparse.ArgumentParser:
     cache.add_argument("--range", type=float, default=30.0, help="grid half-width, deg (default 30)")
     cache.set_defaults(func=cmd_cache_start_states)
 
+    tr = sub.add_parser("train", help="train a stable-baselines3 agent (needs the train extra)")
+    tr.add_argument("--task", choices=["fixation", "saccade"], default=None)
+    tr.add_argument("--algo", choices=["ppo", "sac"], default="ppo")
+    tr.add_argument("--timesteps", type=int, default=None, help="total timesteps (default: the config's n_timesteps)")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--config", default=None, help="RL Zoo-format YAML (default training/configs/<algo>.yml)")
+    tr.add_argument("--out", default=None, help="run folder (default runs/<task>_<algo>_seed<seed>)")
+    tr.add_argument("--resume", default=None, help="continue the run in this folder from its latest checkpoint")
+    tr.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE", help="override env kwargs")
+    tr.add_argument("--n-envs", type=int, default=None, help="parallel environments (default: the config's)")
+    tr.add_argument("--eval-freq", type=int, default=20_000)
+    tr.add_argument("--eval-episodes", type=int, default=20)
+    tr.add_argument("--checkpoint-freq", type=int, default=50_000)
+    tr.add_argument("--quiet", action="store_true", help="no progress bar")
+    tr.set_defaults(func=cmd_train)
+
     sim = sub.add_parser("simulate", help="a short open-loop simulation that prints what it did")
     add_params(sim)
     sim.add_argument("--tonic", type=float, default=0.12, help="tonic innervation of all strands, 0-1 (default 0.12)")
@@ -296,28 +334,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# numeric options: (low, high, low excluded, unit)
+_RANGES = {
+    "tonic": (0.0, 1.0, False, ""),
+    "pulse_ms": (0.0, 200.0, True, " ms"),
+    "step": (0.5, 30.0, False, " deg"),
+    "settle": (0.05, 5.0, False, " s"),
+    "episodes": (1, 1000, False, ""),
+    "fps": (1, 240, False, ""),
+    "timesteps": (1, 10**10, False, ""),
+    "n_envs": (1, 64, False, ""),
+}
+
+
 def main(argv: list[str] | None = None) -> int:
     from oculomotor_env.params import ParameterError
 
     args = build_parser().parse_args(argv)
-    if getattr(args, "tonic", 0.0) is not None and not 0.0 <= getattr(args, "tonic", 0.0) <= 1.0:
-        print(f"error: --tonic {args.tonic} is outside [0, 1]", file=sys.stderr)
-        return 2
-    if getattr(args, "pulse_ms", 1.0) is not None and not 0.0 < getattr(args, "pulse_ms", 1.0) <= 200.0:
-        print(f"error: --pulse-ms {args.pulse_ms} is outside (0, 200] ms", file=sys.stderr)
-        return 2
-    if getattr(args, "step", 5.0) is not None and not 0.5 <= getattr(args, "step", 5.0) <= 30.0:
-        print(f"error: --step {args.step} is outside [0.5, 30] deg", file=sys.stderr)
-        return 2
-    if getattr(args, "settle", 0.3) is not None and not 0.05 <= getattr(args, "settle", 0.3) <= 5.0:
-        print(f"error: --settle {args.settle} is outside [0.05, 5] s", file=sys.stderr)
-        return 2
-    if getattr(args, "episodes", 1) is not None and not 1 <= getattr(args, "episodes", 1) <= 1000:
-        print(f"error: --episodes {args.episodes} is outside [1, 1000]", file=sys.stderr)
-        return 2
-    if getattr(args, "fps", 50) is not None and not 1 <= getattr(args, "fps", 50) <= 240:
-        print(f"error: --fps {args.fps} is outside [1, 240]", file=sys.stderr)
-        return 2
+    for name, (lo, hi, lo_open, unit) in _RANGES.items():
+        value = getattr(args, name, None)
+        if value is not None and not ((lo < value) if lo_open else (lo <= value)) or (value is not None and value > hi):
+            flag = "--" + name.replace("_", "-")
+            print(f"error: {flag} {value} is outside {'(' if lo_open else '['}{lo:g}, {hi:g}]{unit}", file=sys.stderr)
+            return 2
     try:
         return int(args.func(args) or 0)
     except (ParameterError, FileNotFoundError) as e:

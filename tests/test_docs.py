@@ -12,7 +12,7 @@ README = (ROOT / "README.md").read_text()
 
 def test_readme_generated_blocks_are_current():
     generated = blocks(json.loads(RESULTS.read_text()))
-    assert set(generated) == {"params", "table1", "fails"}
+    assert set(generated) == {"params", "table1", "fails", "pretrained"}
     for name in generated:
         assert f"<!-- {name}:start -->" in README, name
     assert render(README, generated) == README, "regenerate with: python -m oculomotor_env.analysis.readme"

@@ -35,7 +35,25 @@ def blocks(results: dict | None = None) -> dict[str, str]:
         out["table1"] = "\n".join(rows)
         checks = results["checks"]
         out["fails"] = f"{sum(1 for c in checks if c['pass'])} of {len(checks)}"
+    out["pretrained"] = pretrained_table()
     return out
+
+
+def pretrained_table() -> str:
+    rows = ["| agent | steps (best checkpoint) | wall time of the run | success (100 seeds) | endpoint error (deg) | hold error, 2nd half (deg) | target |",
+            "|---|---|---|---|---|---|---|"]
+    targets = {"fixation": "hold error <= 0.5 deg", "saccade": "endpoint error <= 1.0 deg and success >= 90%"}
+    for task in ("fixation", "saccade"):
+        folder = ROOT / "agents" / "pretrained" / task
+        if not (folder / "evaluation_100.json").exists():
+            continue
+        ev = json.loads((folder / "evaluation_100.json").read_text())
+        meta = json.loads((folder / "meta.json").read_text())
+        steps = meta.get("best_timesteps", "?")
+        rows.append(f"| {task} ({meta['algo'].upper()}, seed {meta['seed']}) | {steps} | {meta['wall_s'] / 60:.0f} min "
+                    f"for {meta['timesteps_done']} steps | {ev['success_rate']:.2f} | {ev['endpoint_error_deg_mean']:.2f} | "
+                    f"{ev['hold_error_deg_mean']:.2f} | {targets[task]} |")
+    return "\n".join(rows)
 
 
 def render(text: str, generated: dict[str, str]) -> str:

@@ -47,6 +47,51 @@ def _layout():
 
 OBSERVATION_STRUCTURE, OBS_SIZE = _layout()
 
+def _observation_table() -> str:
+    rows = ["| slice | name | unit of value | scale | description |", "|---|---|---|---|---|"]
+    for name, info in OBSERVATION_STRUCTURE.items():
+        sl = info["slice"]
+        rows.append(f"| {sl.start}:{sl.stop} | {name} | {info['unit']} | {info['scale']:g} | {info['description']} |")
+    return "\n    ".join(rows)
+
+
+# The spec sections both tasks share, formatted into their class docstrings (one source).
+SPEC_SECTIONS = {
+    "action": """**Action** (Box, float32, shape (8,)): innervations in the order below. ``action_mode="unit"``:
+    [0, 1]; ``"symmetric"``: [-1, 1] mapped linearly to [0, 1] (for stable-baselines3). Values
+    outside the box are clipped; a wrong shape or NaN/inf raises ``ValueError``.
+
+    | index | strand | meaning |
+    |---|---|---|
+    | 0 | LR_GL | lateral rectus, global layer (rotates the globe, abducts) |
+    | 1 | LR_OL | lateral rectus, orbital layer (pulls the LR pulley tube) |
+    | 2 | MR_GL | medial rectus, global layer (adducts) |
+    | 3 | MR_OL | medial rectus, orbital layer (pulls the MR pulley tube) |
+    | 4 | SR | superior rectus |
+    | 5 | IR | inferior rectus |
+    | 6 | SO | superior oblique |
+    | 7 | IO | inferior oblique |""",
+    "observation": f"""**Observation** (Box, float32, shape ({OBS_SIZE},), each entry = value / scale, clipped to [-{OBS_BOUND:g}, {OBS_BOUND:g}];
+    ``observation_mode="dict"`` returns the same entries as a Dict; ``env.unwrapped.observation_structure``
+    gives the slices):
+
+    {_observation_table()}""",
+    "reward": """**Reward** (per control step; every term is in ``info`` and they sum exactly to the reward):
+    ``reward_gaze = -w_gaze * gaze error (deg)``; ``reward_effort = -w_effort * sum(innervation^2)``
+    (the QP's w_a term); ``reward_hold_velocity = -w_hold_velocity * eye speed (deg/s)`` while the
+    gaze error is within ``hold_radius_deg``; ``reward_torsion = -w_torsion * |torsion from Listing's
+    plane| (deg)``; ``reward_pulley = -w_pulley * sum over LR, MR of (pulley-insertion distance -
+    its rest value)^2 (mm^2)`` (the APH invariant; off by default); ``reward_divergence =
+    -w_divergence`` on the step the simulation diverges, else 0.""",
+}
+
+def with_spec_sections(doc: str) -> str:
+    """Fill the ``{action}``, ``{observation}`` and ``{reward}`` slots of a task docstring."""
+    for key, text in SPEC_SECTIONS.items():
+        doc = doc.replace("{" + key + "}", text)
+    return doc
+
+
 REWARD_TERMS = ("reward_gaze", "reward_effort", "reward_hold_velocity", "reward_torsion", "reward_pulley", "reward_divergence")
 
 

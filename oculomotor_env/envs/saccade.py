@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from oculomotor_env.envs.base import OculomotorEnv
+from oculomotor_env.envs.base import OculomotorEnv, with_spec_sections
 from oculomotor_env.envs.fixation import _gaze
 from oculomotor_env.envs.start_states import settled_states
 
@@ -27,46 +27,11 @@ class SaccadeEnv(OculomotorEnv):
     below ``success_speed_deg_s`` (20 deg/s) for at least ``success_hold_s`` (50 ms);
     ``info["is_success"]`` stays True once reached.
 
-    **Action** (Box, float32, shape (8,)): innervations in the order below. ``action_mode="unit"``:
-    [0, 1]; ``"symmetric"``: [-1, 1] mapped linearly to [0, 1] (for stable-baselines3). Values
-    outside the box are clipped; a wrong shape or NaN/inf raises ``ValueError``.
+    {action}
 
-    | index | strand | meaning |
-    |---|---|---|
-    | 0 | LR_GL | lateral rectus, global layer (rotates the globe, abducts) |
-    | 1 | LR_OL | lateral rectus, orbital layer (pulls the LR pulley tube) |
-    | 2 | MR_GL | medial rectus, global layer (adducts) |
-    | 3 | MR_OL | medial rectus, orbital layer (pulls the MR pulley tube) |
-    | 4 | SR | superior rectus |
-    | 5 | IR | inferior rectus |
-    | 6 | SO | superior oblique |
-    | 7 | IO | inferior oblique |
+    {observation}
 
-    **Observation** (Box, float32, shape (45,), each entry = value / scale, clipped to [-10, 10];
-    ``observation_mode="dict"`` returns the same entries as a Dict; ``env.unwrapped.observation_structure``
-    gives the slices):
-
-    | slice | name | unit of value | scale | description |
-    |---|---|---|---|---|
-    | 0:4 | quaternion | - | 1 | eye orientation (w, x, y, z), eye -> head frame |
-    | 4:7 | angular_velocity | deg/s | 1000 | eye angular velocity, head frame (x anterior, y left, z up) |
-    | 7:9 | gaze | deg | 50 | Fick (horizontal, vertical); abduction, elevation > 0 |
-    | 9:11 | target | deg | 50 | Fick (horizontal, vertical) of the target |
-    | 11:13 | gaze_error | deg | 50 | target - gaze |
-    | 13:14 | torsion | deg | 10 | torsion from Listing's plane, extorsion > 0 |
-    | 14:22 | activation | - | 1 | muscle activations, action order |
-    | 22:30 | strand_length | L0 | 1 | normalised fibre length (L - l_ts)/l_opt - 1 |
-    | 30:38 | strand_velocity | mm/s | 100 | strand lengthening rate |
-    | 38:44 | pulley_shift | mm | 5 | LR then MR pulley displacement (x, y, z) from rest |
-    | 44:45 | phase | - | 1 | elapsed steps / max steps |
-
-    **Reward** (per control step; every term is in ``info`` and they sum exactly to the reward):
-    ``reward_gaze = -w_gaze * gaze error (deg)``; ``reward_effort = -w_effort * sum(innervation^2)``
-    (the QP's w_a term); ``reward_hold_velocity = -w_hold_velocity * eye speed (deg/s)`` while the
-    gaze error is within ``hold_radius_deg``; ``reward_torsion = -w_torsion * |torsion from Listing's
-    plane| (deg)``; ``reward_pulley = -w_pulley * sum over LR, MR of (pulley-insertion distance -
-    its rest value)^2 (mm^2)`` (the APH invariant; off by default); ``reward_divergence =
-    -w_divergence`` on the step the simulation diverges, else 0.
+    {reward}
 
     **Episode end.** Truncation at ``episode_duration`` (``max_episode_steps`` = 80 at the defaults);
     termination only when the physics diverges (``info["diverged"]``).
@@ -221,3 +186,6 @@ class SaccadeEnv(OculomotorEnv):
 
     def _set_task_state(self, state: dict) -> None:
         self._still, self._success, self.start_deg = state["still"], state["success"], state["start"]
+
+
+SaccadeEnv.__doc__ = with_spec_sections(SaccadeEnv.__doc__)

@@ -1,0 +1,114 @@
+"""Training harness: smoke runs, save/load round trip, interrupt and resume, RL Zoo path, pretrained agents."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import oculomotor_env  # noqa: F401
+from agents import load_policy
+from training.train import load_hyperparams, split_hyperparams, train
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("task", ["fixation", "saccade"])
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_smoke_training_and_round_trip(tmp_path, task, algo):
+    extra = {"n_steps": 64, "batch_size": 64} if algo == "ppo" else {"learning_starts": 50}
+    out = tmp_path / "run"
+    cfg = tmp_path / "cfg.yml"
+    env_id = {"fixation": "Oculomotor/Fixation-v0", "saccade": "Oculomotor/Saccade-v0"}[task]
+    hp = load_hyperparams(algo, env_id)
+    hp.update(extra)
+    import yaml
+
+    cfg.write_text(yaml.safe_dump({env_id: hp}))
+    train(task=task, algo=algo, timesteps=256, seed=1, config=str(cfg), out=out, n_envs=1, eval_freq=128,
+          eval_episodes=1, checkpoint_freq=128, progress=False)
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["finished"] and meta["timesteps_done"] >= 256 and meta["seed"] == 1
+    assert (out / "final" / "vecnormalize.pkl").exists() and (out / "latest.json").exists()
+    assert json.loads((out / "evaluations.json").read_text())[0]["episodes"] == 1
+    policy = load_policy(out)
+    again = load_policy(out / "final" / "model.zip")
+    env = gym.make(policy.env_id, **policy.env_kwargs)
+    obs, _ = env.reset(seed=3)
+    for _ in range(5):
+        a1, _ = policy.predict(obs, deterministic=True)
+        a2, _ = again.predict(obs, deterministic=True)
+        assert np.array_equal(a1, a2) and env.action_space.contains(a1)
+        obs, *_ = env.step(a1)
+
+
+def test_hyperparameters_are_rl_zoo_format():
+    for algo in ("ppo", "sac"):
+        for env_id in ("Oculomotor/Saccade-v0", "Oculomotor/Fixation-v0"):
+            harness, kwargs = split_hyperparams(load_hyperparams(algo, env_id))
+            assert harness["n_timesteps"] > 0 and harness["env_kwargs"]["action_mode"] == "symmetric"
+            assert isinstance(kwargs["policy_kwargs"], dict)
+    with pytest.raises(ValueError, match="no hyperparameters"):
+        load_hyperparams("ppo", "Oculomotor/Nothing-v0")
+
+
+def test_interrupt_leaves_a_checkpoint_and_resume_continues(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "oculomotor_env.cli", "train", "--task", "fixation", "--algo", "ppo", "--timesteps",
+           "100000", "--n-envs", "1", "--out", str(out), "--checkpoint-freq", "512", "--eval-freq", "100000", "--quiet"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    deadline = time.time() + 240
+    while time.time() < deadline and not (out / "latest.json").exists():
+        time.sleep(0.5)
+    assert (out / "latest.json").exists(), proc.communicate(timeout=5)[0]
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    output = proc.communicate(timeout=120)[0].decode()
+    assert proc.returncode == 130, output
+    latest = json.loads((out / "latest.json").read_text())
+    done = latest["timesteps"]
+    assert done >= 512 and (out / latest["model"]).exists()
+    load_policy(out)  # loadable after the kill
+    train(resume=out, timesteps=done + 300, progress=False, eval_freq=10**9, checkpoint_freq=10**9)
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["timesteps_done"] >= done + 300 and meta["finished"]
+
+
+def test_rl_zoo_train_path(tmp_path):
+    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "Oculomotor/Fixation-v0", "--gym-packages",
+           "oculomotor_env", "--conf-file", str(ROOT / "training" / "configs" / "ppo.yml"), "-n", "300",
+           "--log-folder", str(tmp_path), "--eval-freq", "-1", "--hyperparams", "n_envs:1"]
+    r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert list(tmp_path.glob("ppo/Oculomotor-Fixation-v0_*/Oculomotor-Fixation-v0.zip"))
+
+
+@pytest.mark.parametrize("task", ["fixation", "saccade"])
+def test_pretrained_agents_load_and_beat_random(task):
+    path = ROOT / "agents" / "pretrained" / task
+    if not (path / "model.zip").exists():
+        pytest.fail(f"pretrained agent missing: {path}")
+    policy = load_policy(path)
+    env = gym.make(policy.env_id, **policy.env_kwargs)
+    rng = np.random.default_rng(0)
+
+    def mean_error(act):
+        errs = []
+        for seed in range(5):
+            obs, info = env.reset(seed=seed)
+            done = False
+            while not done:
+                obs, _, term, trunc, info = env.step(act(obs))
+                done = term or trunc
+            errs.append(info["gaze_error_deg"])
+        return float(np.mean(errs))
+
+    learned = mean_error(lambda o: policy.predict(o, deterministic=True)[0])
+    random = mean_error(lambda o: rng.uniform(-1, 1, 8).astype(np.float32))
+    assert learned < random

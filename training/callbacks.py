@@ -1,0 +1,178 @@
+"""Callbacks of the training harness: atomic checkpoints, physiological evaluation, progress."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from oculomotor_env.analysis.metrics import run_episode, summarize
+
+
+def _atomic_json(path: Path, data) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1, default=str))
+    tmp.replace(path)
+
+
+class AtomicCheckpoint(BaseCallback):
+    """Every ``freq`` steps: model + VecNormalize under temporary names, renamed, then latest.json."""
+
+    def __init__(self, out: Path, freq: int, meta: dict, keep: int = 3):
+        super().__init__()
+        self.out, self.freq, self.meta, self.keep = Path(out), int(freq), meta, keep
+        self._next = None
+
+    def _on_training_start(self) -> None:
+        self._next = (self.model.num_timesteps // self.freq + 1) * self.freq
+
+    def _on_step(self) -> bool:
+        if self.model.num_timesteps >= self._next:
+            self.save_now(self.model)
+            self._next += self.freq
+        return True
+
+    def save_now(self, model) -> None:
+        from training.train import save_pair
+
+        n = int(model.num_timesteps)
+        folder = self.out / "checkpoints"
+        vn = model.get_vec_normalize_env()
+        m_path, n_path = save_pair(model, vn, folder, f"ckpt_{n}", f"vecnormalize_{n}")
+        _atomic_json(self.out / "latest.json", {
+            "timesteps": n,
+            "model": str(m_path.relative_to(self.out)),
+            "vecnormalize": str(n_path.relative_to(self.out)) if vn is not None else None,
+        })
+        self.meta["timesteps_done"] = n
+        _atomic_json(self.out / "meta.json", self.meta)
+        steps = sorted(int(p.stem.split("_")[1]) for p in folder.glob("ckpt_*.zip"))
+        for old in steps[: -self.keep]:
+            for f in (folder / f"ckpt_{old}.zip", folder / f"vecnormalize_{old}.pkl"):
+                f.unlink(missing_ok=True)
+
+
+class PhysiologicalEval(BaseCallback):
+    """Deterministic evaluation on seeded episodes with the physiological metrics in TensorBoard."""
+
+    def __init__(self, out: Path, env_id: str, env_kwargs: dict, freq: int, episodes: int, seed: int):
+        super().__init__()
+        self.out, self.env_id, self.env_kwargs = Path(out), env_id, dict(env_kwargs)
+        self.freq, self.episodes, self.seed = int(freq), int(episodes), int(seed)
+        self.history = self._load()
+        self.best = max((self._score(h) for h in self.history), default=None)
+        self.last: dict | None = self.history[-1] if self.history else None
+        self._env = None
+        self._next = None
+
+    def _load(self) -> list:
+        path = self.out / "evaluations.json"
+        return json.loads(path.read_text()) if path.exists() else []
+
+    @staticmethod
+    def _score(h) -> tuple:
+        return (h["success_rate"], -h["endpoint_error_deg"])
+
+    def _on_training_start(self) -> None:
+        self._next = (self.model.num_timesteps // self.freq + 1) * self.freq
+
+    def _on_step(self) -> bool:
+        if self.model.num_timesteps >= self._next:
+            self.evaluate()
+            self._next += self.freq
+        return True
+
+    def evaluate(self) -> dict:
+        import gymnasium as gym
+
+        import oculomotor_env  # noqa: F401
+
+        if self._env is None:
+            self._env = gym.make(self.env_id, **self.env_kwargs)
+        vn = self.model.get_vec_normalize_env()
+
+        def act(obs):
+            o = vn.normalize_obs(obs[None]) if vn is not None else obs[None]
+            a, _ = self.model.predict(o, deterministic=True)
+            return a[0]
+
+        summary = summarize([run_episode(self._env, act, self.seed + i) for i in range(self.episodes)])
+        summary["timesteps"] = int(self.model.num_timesteps)
+        summary["wall_time"] = time.time()
+        buf = self.model.ep_info_buffer
+        summary["train_episode_reward"] = float(np.mean([e["r"] for e in buf])) if buf else float("nan")
+        for key in ("endpoint_error_deg", "success_rate", "peak_velocity_deg_s", "effort"):
+            self.logger.record(f"eval/{key}", summary[key])
+        for m in ("LR", "MR"):
+            self.logger.record(f"eval/ol_minus_gl_fixation_{m}", summary["ol_minus_gl_fixation"][m])
+        self.history.append(summary)
+        _atomic_json(self.out / "evaluations.json", self.history)
+        if self.best is None or self._score(summary) > self.best:
+            from training.train import save_pair
+
+            self.best = self._score(summary)
+            save_pair(self.model, vn, self.out / "best", "model", "vecnormalize")
+        self.last = summary
+        return summary
+
+    def plot(self) -> None:
+        if not self.history:
+            return
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        h = self.history
+        t = [x["timesteps"] for x in h]
+        fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+        axes[0].plot(t, [x["train_episode_reward"] for x in h], "k.-")
+        axes[0].set_title("training episode return")
+        axes[1].plot(t, [x["endpoint_error_deg"] for x in h], "r.-")
+        axes[1].set_yscale("log")
+        axes[1].set_title("eval endpoint error (deg)")
+        axes[2].plot(t, [x["success_rate"] for x in h], "g.-")
+        axes[2].set_ylim(-0.05, 1.05)
+        axes[2].set_title("eval success rate")
+        for ax in axes:
+            ax.set_xlabel("timesteps")
+            ax.grid(alpha=0.3)
+        fig.suptitle(f"{self.env_id}: {self.episodes} deterministic seeded episodes per evaluation")
+        fig.tight_layout()
+        tmp = self.out / ".curve.tmp.png"
+        fig.savefig(tmp, dpi=100)
+        tmp.replace(self.out / "curve.png")
+        plt.close(fig)
+
+
+class Progress(BaseCallback):
+    """A tqdm bar with steps per second and the latest evaluation metrics."""
+
+    def __init__(self, total: int, done: int, evaluator: PhysiologicalEval):
+        super().__init__()
+        self.total, self.done, self.evaluator = total, done, evaluator
+        self.bar = None
+
+    def _on_training_start(self) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=self.total, initial=self.done, unit="step", smoothing=0.1, dynamic_ncols=True)
+        self._last = self.model.num_timesteps
+
+    def _on_step(self) -> bool:
+        n = self.model.num_timesteps
+        if n - self._last >= 256:
+            self.bar.update(n - self._last)
+            self._last = n
+            ev = self.evaluator.last
+            if ev:
+                self.bar.set_postfix(err=f"{ev['endpoint_error_deg']:.2f}deg", success=f"{ev['success_rate']:.2f}")
+        return True
+
+    def _on_training_end(self) -> None:
+        if self.bar is not None:
+            self.bar.update(self.model.num_timesteps - self._last)
+            self.bar.close()
