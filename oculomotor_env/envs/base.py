@@ -85,6 +85,23 @@ SPEC_SECTIONS = {
     -w_divergence`` on the step the simulation diverges, else 0.""",
 }
 
+# Argument-table rows of the base-class arguments; each task's own rows stay in its docstring.
+SPEC_SECTIONS["common_arguments"] = "\n    ".join("""| action_mode | str | "unit" | "unit" [0, 1] or "symmetric" [-1, 1] |
+| observation_mode | str | "flat" | "flat" Box or "dict" |
+| w_gaze | float | 1.0 | weight of the gaze error (per deg) |
+| w_effort | float | 0.1 | weight of the summed squared innervation |
+| w_hold_velocity | float | 0.01 | weight of the eye speed near the target (per deg/s) |
+| w_torsion | float | 0.1 | weight of the torsion from Listing's plane (per deg) |
+| w_pulley | float | 0.0 | weight of the APH invariant term (per mm^2) |
+| w_divergence | float | 100.0 | penalty when the physics diverges |
+| hold_radius_deg | float | 1.0 | gaze error below which the speed is penalised (deg) |
+| params | str or None | None | plant parameter TOML (None: the packaged default) |
+| render_mode | str or None | None | "rgb_array" or "human" |
+| width | int | 480 | frame width (px) |
+| height | int | 360 | frame height (px) |
+| camera_name | str | "lateral" | "lateral" or "oblique" |""".splitlines())
+
+
 def with_spec_sections(doc: str) -> str:
     """Fill the ``{action}``, ``{observation}`` and ``{reward}`` slots of a task docstring."""
     for key, text in SPEC_SECTIONS.items():

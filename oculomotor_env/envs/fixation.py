@@ -39,20 +39,7 @@ class FixationEnv(OculomotorEnv):
     | gaze_range_deg | float | 30.0 | start gazes are drawn within +/- this (deg) |
     | success_radius_deg | float | 0.5 | success window (deg) |
     | success_hold_s | float | 0.05 | time within the window needed for success (s) |
-    | action_mode | str | "unit" | "unit" [0, 1] or "symmetric" [-1, 1] |
-    | observation_mode | str | "flat" | "flat" Box or "dict" |
-    | w_gaze | float | 1.0 | weight of the gaze error (per deg) |
-    | w_effort | float | 0.1 | weight of the summed squared innervation |
-    | w_hold_velocity | float | 0.01 | weight of the eye speed near the target (per deg/s) |
-    | w_torsion | float | 0.1 | weight of the torsion from Listing's plane (per deg) |
-    | w_pulley | float | 0.0 | weight of the APH invariant term (per mm^2) |
-    | w_divergence | float | 100.0 | penalty when the physics diverges |
-    | hold_radius_deg | float | 1.0 | gaze error below which the speed is penalised (deg) |
-    | params | str or None | None | plant parameter TOML (None: the packaged default) |
-    | render_mode | str or None | None | "rgb_array" or "human" |
-    | width | int | 480 | frame width (px) |
-    | height | int | 360 | frame height (px) |
-    | camera_name | str | "lateral" | "lateral" or "oblique" |
+    {common_arguments}
 
     **Version history**: v0 (this release).
     """
