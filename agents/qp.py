@@ -120,7 +120,8 @@ class QPController:
         duration_slope_ms_per_deg: float = 2.7,
         duration_intercept_ms: float = 37.0,
         perturbation: float = 0.05,
-        refinements: int = 2,
+        refinements: int | None = None,
+        linearization: str = "secant",
     ):
         checks = {
             "w_a": (w_a, 0.0, math.inf, True),
@@ -138,6 +139,8 @@ class QPController:
             ok = math.isfinite(value) and (lo <= value if closed else lo < value) and value <= hi
             if not ok:
                 raise ValueError(f"{name} = {value!r} is outside {'[' if closed else '('}{lo:g}, {hi:g}]")
+        if linearization not in ("secant", "structured"):
+            raise ValueError(f"linearization = {linearization!r}; allowed: 'secant', 'structured'")
         if torsion not in ("listing", "free"):
             raise ValueError(f"torsion = {torsion!r}; allowed: 'listing', 'free'")
         if horizon < control_interval:
@@ -156,17 +159,41 @@ class QPController:
         self.duration_slope = duration_slope_ms_per_deg * 1e-3
         self.duration_intercept = duration_intercept_ms * 1e-3
         self.perturbation = float(perturbation)
+        if refinements is None:  # the secant model needs Broyden refinements; the structured one is exact in A
+            refinements = 2 if linearization == "secant" else 0
         if not (isinstance(refinements, int) and 0 <= refinements <= 5):
             raise ValueError(f"refinements = {refinements!r} must be an integer in [0, 5]")
         self.refinements = refinements
+        self.linearization = linearization
         self._scratch = mujoco.MjData(plant.model)
+        m = plant.model
+        self._strand_ids = list(range(8))
+        self._lengthrange = [m.actuator_lengthrange[i].copy() for i in range(8)]
+        self._acc0 = [float(m.actuator_acc0[i]) for i in range(8)]
+        self._gainprm = [m.actuator_gainprm[i, :9].copy() for i in range(8)]
+        tau = float(m.actuator_dynprm[0, 0])
+        self._eps = math.exp(-plant.dt / tau) if m.actuator_dyntype[0] != mujoco.mjtDyn.mjDYN_NONE else 0.0
+        self._M = np.zeros((m.nv, m.nv))
+        self._moment = np.zeros((m.nu, m.nv))
+        self._P = np.zeros((m.nv, m.nv))
+        self._Q = np.zeros((8, m.nv))
+        self._state_buf = np.zeros(mujoco.mj_stateSize(m, _STATE))
+        self._act_weights = 1.0 - self._eps ** np.arange(1, self.n_horizon + 1)
+        self._act_weights_rev = self._act_weights[::-1].copy()  # weight of E P^j is w_(n-j)
+        self._rows = np.zeros((self.n_horizon, 3, m.nv))
         self._ball_qpos, self._ball_dof = plant._ball_qpos, plant._ball_dof
+        self._rows[0, :, self._ball_dof : self._ball_dof + 3] = np.eye(3)
         # constraint rows: OL - GL >= d for LR and MR
         self._A_con = np.zeros((2, 8))
         self._A_con[0, [_LR_GL, _LR_OL]] = [-1.0, 1.0]
         self._A_con[1, [_MR_GL, _MR_OL]] = [-1.0, 1.0]
         self._last = np.zeros(8)
         self._last_ok = False
+        # the QP's constant pieces (built once): bounds, constraint rows, weights
+        self._wa_eye2, self._wx_eye = 2.0 * self.w_a * np.eye(8), self.w_x * np.eye(3)
+        self._qp_box = (np.zeros((0, 8)), np.ones(8), np.zeros(8), np.zeros(8, dtype=np.int32))
+        self._qp_con = (self._A_con, np.concatenate([np.ones(8), [np.inf, np.inf]]),
+                        np.concatenate([np.zeros(8), [self.differential, self.differential]]), np.zeros(10, dtype=np.int32))
         self.goal = Goal("fixation", np.zeros(2))
         self.last_info: dict = {}
 
@@ -192,20 +219,28 @@ class QPController:
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired orientation (quaternion) and angular velocity (deg/s, head frame) at time t."""
+        q, omega = self._desired(t)
+        return np.array(q), np.array(omega)
+
+    def _desired(self, t: float) -> tuple[tuple, tuple]:
+        # plain floats: this runs twice per decision (kinematics.*_fast, same results as the numpy forms)
         g = self.goal
         if g.kind == "fixation":
-            return kin.listing_quat(*g.target_deg), np.zeros(3)
+            return kin.listing_quat_fast(*g.target_deg.tolist()), (0.0, 0.0, 0.0)
+        (h0, v0), (h1, v1) = g.start_deg.tolist(), g.target_deg.tolist()
+        dh, dv = h1 - h0, v1 - v0
         s = (t - g.t0) / g.duration
         pos, vel = minimum_jerk(s)
-        q = kin.listing_quat(*(g.start_deg + pos * (g.target_deg - g.start_deg)))
+        q = kin.listing_quat_fast(h0 + pos * dh, v0 + pos * dv)
         if vel == 0.0:
-            return q, np.zeros(3)
+            return q, (0.0, 0.0, 0.0)
         ds = 1e-4
-        q2 = kin.listing_quat(*(g.start_deg + minimum_jerk(min(s + ds, 1.0))[0] * (g.target_deg - g.start_deg)))
-        q1 = kin.listing_quat(*(g.start_deg + minimum_jerk(max(s - ds, 0.0))[0] * (g.target_deg - g.start_deg)))
+        p2, p1 = minimum_jerk(min(s + ds, 1.0))[0], minimum_jerk(max(s - ds, 0.0))[0]
+        q2 = kin.listing_quat_fast(h0 + p2 * dh, v0 + p2 * dv)
+        w1, x1, y1, z1 = kin.listing_quat_fast(h0 + p1 * dh, v0 + p1 * dv)
         dt = (min(s + ds, 1.0) - max(s - ds, 0.0)) * g.duration
-        omega = kin.quat_to_rotvec(kin.quat_multiply(q2, _conj(q1))) / dt
-        return q, omega
+        r = kin.quat_to_rotvec_fast(kin.quat_multiply_fast(q2, (w1, -x1, -y1, -z1)))
+        return q, (r[0] / dt, r[1] / dt, r[2] / dt)
 
     # ------------------------------------------------------------------ prediction
     def _head_velocity(self, d: mujoco.MjData) -> np.ndarray:
@@ -239,6 +274,73 @@ class QPController:
         self._state, self._v_base = state, v0
         return v0 - B @ base, B, base
 
+    def step_matrices(self, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """(P, Q) of one implicitfast step linearised in velocity and activation at the state of
+        ``d``, on which ``mj_step1`` and then ``mj_step2`` have just run (so ``qH``, ``qDeriv``,
+        the mass matrix and the actuator moments and forces are that state's).
+
+        ``v' = v + dt H^-1 f`` with ``H = M - dt D`` (D = df/dv as MuJoCo computes it for the
+        integrator, muscle force-velocity included; ``qH`` is its factorisation, used here
+        through ``mj_solveM``). Muscle force is affine in activation, ``F_i = gain_i(L, V) act_i``,
+        acting through the actuator moments; so ``dv'/dv = H^-1 M = P`` and ``dv'/d act' = dt
+        H^-1 moment^T diag(gain) = Q`` (nv x 8).
+        """
+        m, dt = self.plant.model, self.plant.dt
+        M, J = self._M, self._moment
+        mujoco.mj_fullM(m, d, M)
+        mujoco.mju_sparse2dense(J, d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind)
+        act, force = d.act[:8], d.actuator_force[:8]  # after mj_step2, act is the act' the force used
+        if min(act.tolist()) > 1e-9:
+            gain = force / act
+        else:  # zero activation somewhere: ask MuJoCo's muscle model for those strands
+            gain = np.divide(force, act, out=np.zeros(8), where=act > 1e-9)
+            for i in np.flatnonzero(act <= 1e-9):
+                gain[i] = mujoco.mju_muscleGain(d.actuator_length[i], d.actuator_velocity[i], self._lengthrange[i],
+                                                self._acc0[i], self._gainprm[i])
+        d.qLD[:] = d.qH  # solve with the integrator's own factor of H (same sparse layout as M's)
+        d.qLDiagInv[:] = d.qHDiagInv
+        P, Q = self._P, self._Q
+        mujoco.mj_solveM(m, d, P, M)  # row i: H^-1 M[:, i] (M symmetric), so P.T = H^-1 M
+        np.multiply(J[:8], gain[:, None], out=Q)
+        Q *= dt
+        mujoco.mj_solveM(m, d, Q, Q)  # row i: dt H^-1 (moment_i gain_i)
+        return P.T, Q.T
+
+    def linearize_structured(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(c, B, base)`` like :meth:`linearize`, from one rollout plus the plant's structure.
+
+        The rollout with the current innervation held gives the free response ``v_eye(base)``
+        exactly. Its sensitivity to the innervation comes from the linearised step of
+        :meth:`step_matrices`, frozen at the current state and propagated over the horizon
+        through the exact activation filter (``act_k = eps^k act_0 + (1 - eps^k) A``). Position
+        effects within the horizon (passive stiffness) are left out of ``B``: cheap, and the
+        receding horizon corrects them. Verified against ``mjd_transitionFD`` and against
+        secants of whole rollouts in tests/test_qp.py.
+        """
+        m, d = self.plant.model, self._scratch
+        pd = self.plant.data
+        mujoco.mj_getState(m, pd, self._state_buf, _STATE)
+        base = pd.ctrl[:8].copy()
+        mujoco.mj_setState(m, d, self._state_buf, _STATE)
+        mujoco.mj_step1(m, d)
+        mujoco.mj_step2(m, d)
+        P, Q = self.step_matrices(d)
+        if self.n_horizon > 1:
+            mujoco.mj_step(m, d, self.n_horizon - 1)
+        R = kin.quat_to_matrix_fast(d.qpos[self._ball_qpos : self._ball_qpos + 4].tolist())
+        R *= _R2D  # head frame, deg/s
+        b = self._ball_dof
+        v0 = R @ d.qvel[b : b + 3]
+        # eye rows of S_n = sum_k w_k P^(n-k) Q, w_k = 1 - eps^k (the activation filter): iterate
+        # the 3 rows E P^j (cheaper than the full nv x 8 recursion), weight them, then apply Q
+        Y = self._rows
+        for j in range(1, self.n_horizon):
+            np.matmul(Y[j - 1], P, out=Y[j])
+        T = (self._act_weights_rev @ Y.reshape(self.n_horizon, -1)).reshape(3, -1)
+        B = R @ (T @ Q)
+        self._state, self._v_base = (self._state_buf.copy() if self.refinements else self._state_buf), v0
+        return v0 - B @ base, B, base
+
     def refine(self, c: np.ndarray, B: np.ndarray, base: np.ndarray, x: np.ndarray):
         """Broyden update of the affine model so it is exact at ``base`` and at ``x`` too.
 
@@ -257,30 +359,34 @@ class QPController:
     def target_velocity(self) -> np.ndarray:
         """v_target (deg/s, head frame) for the current state and goal."""
         plant = self.plant
-        q = plant.quaternion
-        q_now, _ = self.desired(plant.time)
-        _, omega_ahead = self.desired(plant.time + self.horizon)
+        b = self._ball_qpos
+        q = plant.data.qpos[b : b + 4].tolist()
+        t = plant.data.time
+        q_now, _ = self._desired(t)
+        _, omega_ahead = self._desired(t + self.horizon)
         if self.torsion == "listing":
-            err = kin.quat_to_rotvec(kin.quat_multiply(q_now, _conj(q)))
+            err = np.array(kin.quat_to_rotvec_fast(kin.quat_multiply_fast(q_now, (q[0], -q[1], -q[2], -q[3]))))
         else:  # rotate the line of sight onto the desired one; torsion is not an error
-            g, gd = kin.gaze_direction(q), kin.gaze_direction(q_now)
+            g, gd = kin.gaze_direction(np.array(q)), kin.gaze_direction(np.array(q_now))
             axis = np.cross(g, gd)
             s = np.linalg.norm(axis)
             err = np.zeros(3) if s < 1e-12 else axis / s * math.degrees(math.atan2(s, float(g @ gd)))
-        return omega_ahead + self.position_gain * err
+        return np.array(omega_ahead) + self.position_gain * err
 
     def weight_matrix(self) -> np.ndarray:
         if self.torsion == "listing":
-            return self.w_x * np.eye(3)
+            return self._wx_eye
         g = self.plant.gaze_direction
         return self.w_x * (np.eye(3) - np.outer(g, g))
 
     def in_saccade(self) -> bool:
-        return self.plant.eye_speed_deg_s >= self.saccade_speed
+        b = self._ball_dof
+        wx, wy, wz = self.plant.data.qvel[b : b + 3].tolist()
+        return math.sqrt(wx * wx + wy * wy + wz * wz) * _R2D >= self.saccade_speed
 
     def compute(self) -> np.ndarray:
         """Solve the QP at the current plant state; returns the 8 innervations (never NaN)."""
-        c, B, base = self.linearize()
+        c, B, base = self.linearize_structured() if self.linearization == "structured" else self.linearize()
         v_t = self.target_velocity()
         W = self.weight_matrix()
         constrained = self.differential_constraint and not self.in_saccade()
@@ -300,28 +406,36 @@ class QPController:
         return x
 
     def _solve(self, c, B, v_t, W, constrained, info) -> np.ndarray | None:
-        if not (np.all(np.isfinite(B)) and np.all(np.isfinite(c)) and np.all(np.isfinite(v_t))):
+        if W is self._wx_eye:  # Listing mode: W = w_x I, two matrix products fewer
+            H = B.T @ B
+            H *= 2.0 * self.w_x
+            f = (c - v_t) @ B
+            f *= 2.0 * self.w_x
+        else:
+            WB = W @ B
+            H = B.T @ WB
+            H *= 2.0
+            f = 2.0 * ((c - v_t) @ WB)
+        H += self._wa_eye2
+        # one finiteness test: a NaN or inf in B, c or v_t reaches f (and B's reach H through f's rows)
+        if not (math.isfinite(float(f @ f)) and math.isfinite(float(H.trace()))):
             info["reason"] = "non-finite prediction"
             return None
-        H = 2.0 * (self.w_a * np.eye(8) + B.T @ W @ B)
-        f = 2.0 * B.T @ W @ (c - v_t)
-        if constrained:
-            A = self._A_con
-            bupper = np.concatenate([np.ones(8), [np.inf, np.inf]])
-            blower = np.concatenate([np.zeros(8), [self.differential, self.differential]])
-        else:
-            A = np.zeros((0, 8))
-            bupper, blower = np.ones(8), np.zeros(8)
-        sense = np.zeros(len(bupper), dtype=np.int32)
+        A, bupper, blower, sense = self._qp_con if constrained else self._qp_box
         try:
             x, _, exitflag, _ = daqp.solve(H, f, A, bupper, blower, sense, primal_start=self._last.copy())
         except Exception as e:  # the solver raising is a failed solve, not a crash
             info["reason"] = f"solver error: {e}"
             return None
-        if exitflag != 1 or not np.all(np.isfinite(x)):
+        xl = x.tolist() if isinstance(x, np.ndarray) else list(x)
+        if exitflag != 1 or not math.isfinite(sum(xl)):
             info["reason"] = f"daqp exitflag {exitflag}"
             return None
-        return np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+        x = np.asarray(x, dtype=float)
+        if min(xl) < 0.0 or max(xl) > 1.0:  # the solver's tolerance can step just outside the box
+            np.maximum(x, 0.0, out=x)
+            np.minimum(x, 1.0, out=x)
+        return x
 
     def _fallback(self, info: dict) -> np.ndarray:
         info.update(status=f"fallback: {info.get('reason', 'unknown')}", v_pred_deg_s=None)

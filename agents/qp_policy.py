@@ -25,7 +25,10 @@ class QPPolicy:
         if not hasattr(base, "plant"):
             raise TypeError(f"QPPolicy needs an oculomotor env (with a plant), got {type(base).__name__}")
         self.env = base
-        kwargs = {"control_interval": base.control_interval, "horizon": max(0.010, base.control_interval)}
+        # the env baseline: the fast structured linearisation with a one-interval horizon (see
+        # agents/qp.py; the paper reproduction keeps the secant model with a 10 ms horizon)
+        kwargs = {"control_interval": base.control_interval, "horizon": base.control_interval,
+                  "linearization": "structured"}
         kwargs.update(controller_kwargs)
         self.controller = QPController(base.plant, **kwargs)
         self._episode_marker = None

@@ -33,7 +33,10 @@ def _register() -> None:
         ("Oculomotor/Saccade-v0", "oculomotor_env.envs:SaccadeEnv", 80),
     ):
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=entry, max_episode_steps=steps)
+            # vector_entry_point: gym.make_vec(id, N, vectorization_mode="vector_entry_point") gives
+            # the native batched env (oculomotor_env/envs/vector.py)
+            vector = "oculomotor_env.envs.vector:" + entry.split(":")[1].replace("Env", "VectorEnv")
+            gymnasium.register(id=env_id, entry_point=entry, vector_entry_point=vector, max_episode_steps=steps)
 
 
 _register()

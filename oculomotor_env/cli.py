@@ -251,11 +251,49 @@ def cmd_train(args) -> int:
                     out=args.out, resume=args.resume, env_kwargs_override=parse_env_kwargs(args.env_kwargs),
                     n_envs=args.n_envs, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                     checkpoint_freq=args.checkpoint_freq, progress=not args.quiet,
-                    command="oculomotor " + " ".join(sys.argv[1:]))
+                    command="oculomotor " + " ".join(sys.argv[1:]), vec=args.vec)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(f"done: {out}")
+    return 0
+
+
+def cmd_evaluate(args) -> int:
+    from oculomotor_env.analysis.evaluate import evaluate, format_table
+
+    try:
+        metrics = evaluate(args.policy, task=args.task, episodes=args.episodes, seed=args.seed, out=args.out,
+                           progress=not args.quiet)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except ImportError as e:
+        print(f"error: loading a trained agent needs the train extra ({e}): pip install -e '.[train]' -c constraints.txt",
+              file=sys.stderr)
+        return 2
+    print(format_table(metrics))
+    print(f"wrote {Path(args.out) / 'metrics.json'}" + "".join(f", {f}" for f in metrics["figures"]))
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from oculomotor_env.bench import main as bench
+
+    bench(out=args.out, quick=args.quick, quiet=args.quiet)
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from oculomotor_env.analysis.compare import compare
+
+    try:
+        result = compare(args.dirs, args.out, labels=args.labels)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(result["table"])
+    print(f"wrote {Path(args.out) / 'comparison.md'}" + "".join(f", {f}" for f in result["files"][1:]))
     return 0
 
 
@@ -320,11 +358,36 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--resume", default=None, help="continue the run in this folder from its latest checkpoint")
     tr.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE", help="override env kwargs")
     tr.add_argument("--n-envs", type=int, default=None, help="parallel environments (default: the config's)")
+    tr.add_argument("--vec", choices=["auto", "dummy", "subproc", "batched"], default=None,
+                    help="how the environments run: auto (subprocesses when n_envs > 1), dummy, subproc, or "
+                         "batched (the native batched env, physics on threads; default auto)")
     tr.add_argument("--eval-freq", type=int, default=20_000)
     tr.add_argument("--eval-episodes", type=int, default=20)
     tr.add_argument("--checkpoint-freq", type=int, default=50_000)
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=cmd_train)
+
+    ev = sub.add_parser("evaluate", help="metrics and figures of a policy over seeded episodes (metrics.json)")
+    ev.add_argument("--policy", default="qp", help="qp, qp-unconstrained, random or the path of a trained agent (default qp)")
+    ev.add_argument("--task", choices=["fixation", "saccade"], default=None,
+                    help="default: the agent's own for a path, else saccade")
+    ev.add_argument("--episodes", type=int, default=100, help="episodes; episode i uses reset seed S + i (default 100)")
+    ev.add_argument("--seed", type=int, default=0, help="first reset seed S (default 0)")
+    ev.add_argument("--out", required=True, help="output folder for metrics.json and the figures")
+    ev.add_argument("--quiet", action="store_true", help="no progress bar")
+    ev.set_defaults(func=cmd_evaluate)
+
+    cmp_ = sub.add_parser("compare", help="side-by-side table and overlay figures of several evaluations")
+    cmp_.add_argument("dirs", nargs="+", help="folders written by oculomotor evaluate")
+    cmp_.add_argument("--out", required=True, help="output folder for comparison.md and the figures")
+    cmp_.add_argument("--labels", nargs="+", default=None, help="one column label per folder (default: the policy names)")
+    cmp_.set_defaults(func=cmd_compare)
+
+    be = sub.add_parser("bench", help="speed of the physics, the env, the QP, the vector envs and PPO (bench.json)")
+    be.add_argument("--out", default=None, help="write DIR/bench.json and DIR/bench.md")
+    be.add_argument("--quick", action="store_true", help="fewer and shorter repeats (about a minute)")
+    be.add_argument("--quiet", action="store_true", help="no progress lines")
+    be.set_defaults(func=cmd_bench)
 
     sim = sub.add_parser("simulate", help="a short open-loop simulation that prints what it did")
     add_params(sim)

@@ -89,6 +89,47 @@ def quat_to_matrix(q) -> np.ndarray:
     )
 
 
+def quat_to_matrix_fast(q) -> np.ndarray:
+    """:func:`quat_to_matrix` for a unit quaternion given as 4 floats (no normalisation; hot paths)."""
+    w, x, y, z = q
+    return np.array((
+        (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+        (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+        (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+    ))
+
+
+def listing_quat_fast(horizontal_deg: float, vertical_deg: float) -> tuple:
+    """:func:`listing_quat` in plain floats (w, x, y, z): the rotation from primary position about
+    an axis in Listing's plane (x = 0) that brings the line of sight to these Fick angles."""
+    h, v = horizontal_deg * _D2R, vertical_deg * _D2R
+    cv = math.cos(v)
+    g0, g1, g2 = cv * math.cos(h), -cv * math.sin(h), math.sin(v)
+    s = math.sqrt(g1 * g1 + g2 * g2)
+    if s < 1e-12:
+        return (1.0, 0.0, 0.0, 0.0)
+    half = 0.5 * math.atan2(s, g0)
+    k = math.sin(half) / s
+    return (math.cos(half), 0.0, -g2 * k, g1 * k)
+
+
+def quat_multiply_fast(a, b) -> tuple:
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
+
+
+def quat_to_rotvec_fast(q) -> tuple:
+    """:func:`quat_to_rotvec` (deg) for a unit quaternion of 4 floats."""
+    w, x, y, z = q
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        return (2.0 * x * _R2D, 2.0 * y * _R2D, 2.0 * z * _R2D)
+    k = 2.0 * math.atan2(s, w) / s * _R2D
+    return (x * k, y * k, z * k)
+
+
 def quat_to_rotvec(q) -> np.ndarray:
     """Rotation vector ``angle * axis`` in degrees (head frame, MuJoCo axes)."""
     q = quat_normalize(q)

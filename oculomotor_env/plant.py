@@ -25,6 +25,7 @@ from oculomotor_env.units import GF
 __all__ = ["Plant", "PlantDivergenceError", "STRANDS", "SUSPENSIONS"]
 
 _M2MM = 1e3
+_INV_GF = 1.0 / GF
 _R2D = 180.0 / np.pi
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # qpos, qvel, act, ctrl, time, ... : everything
 _INSTABILITY_WARNINGS = (
@@ -33,6 +34,14 @@ _INSTABILITY_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADCTRL,
 )
+
+
+def _index(ids) -> slice | np.ndarray:
+    """A slice for contiguous ascending ids (a view, cheaper than fancy indexing), else the array."""
+    ids = np.asarray(ids, dtype=int)
+    if len(ids) and np.array_equal(ids, np.arange(ids[0], ids[0] + len(ids))):
+        return slice(int(ids[0]), int(ids[0]) + len(ids))
+    return ids
 
 
 class PlantDivergenceError(RuntimeError):
@@ -82,6 +91,8 @@ class Plant:
         strands = self.plant_model.strands
         self._passive_slack = np.array([s.passive_slack_length for s in strands])
         self._passive_k2 = np.array([s.passive_k2 for s in strands])
+        self._passive_k2_gf = self._passive_k2 / GF
+        self._passive_k2_gf_list, self._passive_slack_list = self._passive_k2_gf.tolist(), self._passive_slack.tolist()
         self._lopt = np.array([s.optimal_length for s in strands])
         self._lts = np.array([s.tendon_slack for s in strands])
         self._susp_tendon = np.array([m.tendon(n).id for n in SUSPENSIONS])
@@ -91,9 +102,11 @@ class Plant:
         self._insertion_site = np.array([m.site(f"{mu}_insertion").id for mu in MUSCLES])
         self._tube_body = np.array([m.body(f"{mu}_tube").id for mu in LAYERED_MUSCLES])
         self._globe_body = m.body("globe").id
-        self._act_adr = np.array([m.actuator_actadr[i] for i in range(self.n_strands)])
-        self._has_act = bool(np.all(self._act_adr >= 0))
-        self._warn_ids = [int(w) for w in _INSTABILITY_WARNINGS]
+        act_adr = np.array([m.actuator_actadr[i] for i in range(self.n_strands)])
+        self._has_act = bool(np.all(act_adr >= 0))
+        self._act_adr = _index(act_adr) if self._has_act else act_adr
+        self._warn_ids = _index(sorted(int(w) for w in _INSTABILITY_WARNINGS))
+        self._warn_numbers = self.data.warning.number  # a live view of MjData's warning counters
         self.reset()
         # reference positions for the shift readouts: the model's rest configuration
         self._pulley_rest_mm = self.data.site_xpos[self._pulley_site].copy() * _M2MM
@@ -136,28 +149,53 @@ class Plant:
     def step(self, n: int = 1) -> None:
         """Advance ``n`` physics steps with the current innervation; readouts are then fresh.
 
+        Bit-identical to ``n`` calls of ``mj_step``, at the cost of exactly ``n`` steps: MuJoCo's
+        step is split in two halves (``mj_step1``: positions and velocities; ``mj_step2``:
+        actuation, acceleration, integration). The first half of the next step is done here, at
+        the end, so the kinematic readouts (orientation, tendon lengths and velocities, pulley
+        positions) are those of the new state, and the next call starts with the second half.
+        This relies on stage 1 being fresh when ``step`` is called, which :meth:`reset`,
+        :meth:`set_state` and :meth:`forward` guarantee; call :meth:`forward` after writing
+        ``plant.data`` directly.
+
         Raises :class:`PlantDivergenceError` if the state becomes non-finite or MuJoCo reports
-        an instability (MuJoCo would otherwise reset the state silently).
+        an instability (MuJoCo would otherwise reset the state silently: its clock then restarts
+        at 0, which is what the cheap check here looks for).
         """
         m, d = self.model, self.data
-        for _ in range(n):
-            mujoco.mj_step(m, d)
-        mujoco.mj_forward(m, d)
-        self._check_finite()
+        t_expected = d.time + n * self.dt
+        mujoco.mj_step2(m, d)
+        if n > 1:
+            mujoco.mj_step(m, d, n - 1)
+        mujoco.mj_step1(m, d)
+        # MuJoCo checks qpos, qvel and qacc every step (non-finite or huge -> warning + reset)
+        if abs(d.time - t_expected) > 0.5 * self.dt or self._warning_count() != self._warnings_at_reset:
+            self._raise_divergence()
+
+    def refresh_actuation(self) -> None:
+        """Recompute the actuation stage (actuator forces) at the current state and innervation."""
+        mujoco.mj_fwdActuation(self.model, self.data)
+
+    def forward(self) -> None:
+        """Recompute every derived quantity from the state (after writing ``plant.data`` directly)."""
+        mujoco.mj_forward(self.model, self.data)
 
     def _warning_count(self) -> int:
-        return sum(int(self.data.warning[w].number) for w in self._warn_ids)
+        return sum(self._warn_numbers[self._warn_ids].tolist())  # tolist + sum: 5x cheaper than ndarray.sum
 
     def _check_finite(self) -> None:
         d = self.data
         if self._warning_count() != self._warnings_at_reset or not (
             np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() and np.isfinite(d.act).all()
         ):
-            self.diverged = True
-            raise PlantDivergenceError(
-                f"simulation diverged at t = {d.time:.4f} s (non-finite state or MuJoCo instability warning); "
-                "reset the plant or restore a saved state"
-            )
+            self._raise_divergence()
+
+    def _raise_divergence(self) -> None:
+        self.diverged = True
+        raise PlantDivergenceError(
+            f"simulation diverged at t = {self.data.time:.4f} s (non-finite state or MuJoCo instability warning: "
+            f"{self._warning_count() - self._warnings_at_reset} new); reset the plant or restore a saved state"
+        )
 
     # ------------------------------------------------------------------ reset and state
     def reset(
@@ -285,19 +323,28 @@ class Plant:
 
     @property
     def active_tension_g(self) -> np.ndarray:
-        """Contractile force a*FL*FV*F0 of each strand, grams-force (>= 0)."""
+        """Contractile force a*FL*FV*F0 of each strand, grams-force (>= 0), at the current state."""
+        mujoco.mj_fwdActuation(self.model, self.data)  # the actuation stage is one substep behind after step()
         return -self.data.actuator_force[: self.n_strands] / GF
 
     @property
     def passive_tension_g(self) -> np.ndarray:
         """Passive elastic force of each strand, grams-force (>= 0)."""
-        stretch = np.maximum(self.data.ten_length[self._strand_tendon] - self._passive_slack, 0.0)
-        return self._passive_k2 * stretch * stretch / GF
+        stretch = self.data.ten_length[self._strand_tendon] - self._passive_slack
+        np.maximum(stretch, 0.0, out=stretch)
+        stretch *= stretch
+        stretch *= self._passive_k2_gf
+        return stretch
 
     @property
     def tension_g(self) -> np.ndarray:
         """Total tension of each strand (active + passive), grams-force, in STRANDS order."""
-        return self.active_tension_g + self.passive_tension_g
+        d = self.data
+        mujoco.mj_fwdActuation(self.model, d)  # the actuation stage is one substep behind after step()
+        # plain Python on 8 numbers: cheaper than a chain of tiny numpy calls (this is in env.step's info)
+        length, active = d.ten_length[self._strand_tendon].tolist(), d.actuator_force[: self.n_strands].tolist()
+        return np.array([k * (x - s) * (x - s) * (x > s) - f * _INV_GF
+                         for k, x, s, f in zip(self._passive_k2_gf_list, length, self._passive_slack_list, active)])
 
     # ------------------------------------------------------------------ pulleys and suspensions
     @property

@@ -1,4 +1,7 @@
-"""Success rate and endpoint error of a policy over seeded episodes (a stand-in until `oculomotor evaluate`).
+"""Success rate and endpoint error of a policy over seeded episodes (the format of evaluation_100.json).
+
+Kept because the README's pretrained-agents table reads its output; `oculomotor evaluate`
+(oculomotor_env/analysis/evaluate.py) gives the full metrics and figures.
 
     python scripts/evaluate_agent.py --policy qp --task saccade --episodes 100
     python scripts/evaluate_agent.py --policy agents/pretrained/saccade --episodes 100

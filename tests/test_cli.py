@@ -57,3 +57,24 @@ def test_console_script_installed():
     r = subprocess.run([sys.executable, "-m", "oculomotor_env.cli", "model", "info", "--json"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["nv"] == 17
+
+
+def test_bench_quick_writes_every_figure(tmp_path):
+    """``oculomotor bench --quick``: the schema and sane values, not the speeds (no timing assertions)."""
+    import json
+
+    from oculomotor_env.bench import main
+
+    main(out=tmp_path, quick=True, quiet=True)
+    r = json.loads((tmp_path / "bench.json").read_text())
+    for key in ("raw_physics_steps_per_s", "raw_physics_env_actions_steps_per_s", "env_steps_per_s",
+                "qp_decisions_per_s", "ppo_train_steps_per_s"):
+        assert r[key] > 0, key
+    for key in ("env_overhead_ratio", "qp_cost_ratio"):
+        assert 0.5 < r[key] < 1000, key
+    assert set(r["vector_steps_per_s"]) == {"batched_1_thread", "batched_2_threads", "async_2_workers"}
+    assert all(v > 0 for v in r["vector_steps_per_s"].values())
+    assert {"mujoco", "python", "numpy", "torch", "cpu"} <= set(r["machine"])
+    assert set(r["targets"]) == {"env_overhead_ratio", "qp_cost_ratio", "vector_2_threads_over_1_thread",
+                                 "vector_2_threads_over_single_env"}
+    assert "| env overhead ratio" in (tmp_path / "bench.md").read_text()

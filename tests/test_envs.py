@@ -231,3 +231,35 @@ def test_record_writes_a_video(tmp_path):
     assert main(["record", "--policy", "random", "--task", "fixation", "--episodes", "1", "--out", str(out),
                  "--width", "96", "--height", "64"]) == 0
     assert out.stat().st_size > 1000
+
+
+def test_lean_observation_equals_the_plant_readouts():
+    """The hot-path observation (gathers from MjData) against the plant's documented readouts."""
+    import math
+
+    from oculomotor_env.envs.base import OBSERVATION_STRUCTURE as S
+
+    env = gym.make("Oculomotor/Saccade-v0")
+    obs, info = env.reset(seed=4)
+    rng = np.random.default_rng(0)
+    p = env.unwrapped.plant
+    for _ in range(30):
+        obs, _, _, _, info = env.step(rng.uniform(0, 1, 8).astype(np.float32))
+        tgt = info["target_deg"]
+        expected = {
+            "quaternion": p.quaternion, "angular_velocity": p.angular_velocity_deg_s, "gaze": p.fick_deg[:2],
+            "target": tgt, "gaze_error": tgt - p.fick_deg[:2], "torsion": [p.torsion_deg], "activation": p.activation,
+            "strand_length": p.normalized_fiber_length - 1.0, "strand_velocity": p.strand_velocity_mm_s,
+            "pulley_shift": p.pulley_shift_mm.ravel(), "phase": [env.unwrapped._steps / env.unwrapped.max_steps],
+        }
+        for name, value in expected.items():
+            scaled = np.clip(np.asarray(value) / S[name]["scale"], -10, 10)
+            assert np.allclose(obs[S[name]["slice"]], scaled, atol=1e-6), name
+        assert np.allclose(info["tension_g"], p.tension_g, atol=1e-9)
+        assert np.allclose(info["pulley_to_insertion_mm"], p.pulley_to_insertion_mm, atol=1e-9)
+        g = p.gaze_direction
+        from oculomotor_env import kinematics as kin
+
+        t = kin.gaze_direction(kin.listing_quat(*tgt))
+        assert info["gaze_error_deg"] == pytest.approx(math.degrees(math.acos(min(1.0, float(g @ t)))), abs=1e-9)
+        assert info["eye_speed_deg_s"] == pytest.approx(p.eye_speed_deg_s, abs=1e-9)

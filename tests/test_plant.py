@@ -206,7 +206,23 @@ def test_readouts_are_fresh_after_step(plant):
     mujoco.mj_forward(plant.model, fresh)
     assert np.array_equal(plant.data.site_xpos, fresh.site_xpos)
     assert np.array_equal(plant.data.ten_length, fresh.ten_length)
-    assert np.array_equal(plant.data.actuator_force, fresh.actuator_force)
+    assert np.array_equal(plant.data.ten_velocity, fresh.ten_velocity)
+    assert np.array_equal(plant.data.xmat, fresh.xmat)
+    # the actuation stage is refreshed by the readout that needs it
+    assert np.array_equal(plant.active_tension_g, -fresh.actuator_force[:8] / GF)
+
+
+def test_split_step_is_bit_identical_to_mj_step(plant):
+    """Plant.step's split stepping (step2 + step(n-1) + step1) integrates exactly like n mj_steps."""
+    plant.reset(gaze_deg=(12.0, -4.0), innervation=np.linspace(0.05, 0.9, 8))
+    ref = mujoco.MjData(plant.model)
+    mujoco.mj_setState(plant.model, ref, plant.get_state(), mujoco.mjtState.mjSTATE_INTEGRATION)
+    for n in (1, 10, 3):
+        plant.step(n)
+        for _ in range(n):
+            mujoco.mj_step(plant.model, ref)
+        assert np.array_equal(plant.data.qpos, ref.qpos) and np.array_equal(plant.data.qvel, ref.qvel)
+        assert np.array_equal(plant.data.act, ref.act) and plant.time == ref.time
 
 
 def test_pulley_readouts(plant):

@@ -170,3 +170,68 @@ def test_saccade_profile_duration_follows_main_sequence(plant):
     _, w_mid = ctrl.desired(goal.t0 + goal.duration / 2)
     # minimum jerk peaks at 1.875 x the mean velocity
     assert np.linalg.norm(w_mid) == pytest.approx(1.875 * 20 / goal.duration, rel=1e-3)
+
+
+def _state_at_saccade(plant, ctrl, steps=12):
+    plant.reset(gaze_deg=(-10.0, 0.0))
+    ctrl.fixate((-10.0, 0.0))
+    for _ in range(20):
+        ctrl.step()
+    ctrl.saccade((10.0, 0.0))
+    for _ in range(steps):
+        ctrl.step()
+
+
+def test_structured_one_step_matches_mjd_transition_fd(plant):
+    """The structured step linearisation against MuJoCo's own finite-differenced transition.
+
+    dv'/du = (1 - eps) dt H^-1 moment^T diag(gain) for the 8 strands. Tolerance, up front: 2% in
+    Frobenius norm. What remains is the dependence of H itself on the innervation (the muscles'
+    force-velocity damping in MuJoCo's implicit step grows with activation), left out on purpose.
+    """
+    import mujoco
+
+    ctrl = QPController(plant, control_interval=0.005, horizon=0.005, linearization="structured")
+    _state_at_saccade(plant, ctrl)
+    m = plant.model
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, plant.get_state(), mujoco.mjtState.mjSTATE_INTEGRATION)
+    mujoco.mj_forward(m, d)
+    nx = 2 * m.nv + m.na
+    A, B = np.zeros((nx, nx)), np.zeros((nx, m.nu))
+    mujoco.mjd_transitionFD(m, d, 1e-7, True, A, B, None, None)
+    sd = ctrl._scratch
+    mujoco.mj_setState(m, sd, plant.get_state(), mujoco.mjtState.mjSTATE_INTEGRATION)
+    mujoco.mj_step1(m, sd)
+    mujoco.mj_step2(m, sd)
+    _, Q = ctrl.step_matrices(sd)
+    fd = B[m.nv : 2 * m.nv, :8]
+    assert np.linalg.norm((1 - ctrl._eps) * Q - fd) <= 0.02 * np.linalg.norm(fd)
+    # the activation rows of the transition are the exact filter: d act'/du = (1 - eps) I
+    assert np.allclose(B[2 * m.nv :, :8], (1 - ctrl._eps) * np.eye(8), atol=1e-6)
+
+
+def test_structured_model_predicts_whole_rollouts(plant):
+    """B of the structured model against secants of whole 5 ms rollouts (small steps, 0.01).
+
+    Tolerance, up front: 25% in Frobenius norm (the frozen linearisation leaves out position
+    effects within the horizon; measured 7-15% on saccade states); the free response c is exact.
+    """
+    ref = QPController(plant, control_interval=0.005, horizon=0.005, perturbation=0.01)
+    fast = QPController(plant, control_interval=0.005, horizon=0.005, linearization="structured")
+    for steps in (0, 6, 12):
+        _state_at_saccade(plant, fast, steps)
+        c1, B1, base = ref.linearize()
+        c2, B2, _ = fast.linearize_structured()
+        assert np.allclose(c1 + B1 @ base, c2 + B2 @ base, atol=1e-9)  # both exact at the current innervation
+        assert np.linalg.norm(B2 - B1) <= 0.25 * np.linalg.norm(B1)
+
+
+def test_structured_controller_makes_accurate_saccades(plant):
+    ctrl = QPController(plant, control_interval=0.005, horizon=0.005, linearization="structured")
+    for target in ((10.0, 0.0), (-15.0, 5.0)):
+        _state_at_saccade(plant, ctrl, 0)
+        ctrl.saccade(target)
+        for _ in range(60):
+            ctrl.step()
+        assert np.abs(plant.fick_deg[:2] - np.array(target)).max() < 0.3

@@ -107,10 +107,24 @@ def save_pair(model, venv, folder: Path, stem_model: str, stem_norm: str) -> tup
     return m_path, n_path
 
 
+VEC_MODES = ("auto", "dummy", "subproc", "batched")
+
+
 def make_envs(env_id: str, env_kwargs: dict, n_envs: int, seed: int, vec: str = "auto"):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    if vec == "batched":  # the native batched env: all plants in one process, physics on threads
+        import gymnasium as gym
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        from oculomotor_env.envs.vector import SB3VecEnv
+
+        venv = SB3VecEnv(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs))
+        venv.seed(seed)
+        return VecMonitor(venv)
+    if vec not in VEC_MODES:
+        raise ValueError(f"vec = {vec!r}; allowed: {list(VEC_MODES)}")
     cls = SubprocVecEnv if (vec == "subproc" or (vec == "auto" and n_envs > 1)) else DummyVecEnv
     # "module:id": worker processes import the package and so register the ids
     return make_vec_env(f"oculomotor_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls)
@@ -131,6 +145,7 @@ def train(
     checkpoint_freq: int = 50_000,
     progress: bool = True,
     command: str | None = None,
+    vec: str | None = None,
 ) -> Path:
     import torch
     from stable_baselines3 import PPO, SAC
@@ -177,7 +192,9 @@ def train(
     if total <= 0:
         raise ValueError(f"timesteps must be positive, got {total}")
 
-    venv = make_envs(env_id, harness["env_kwargs"], harness["n_envs"], seed)
+    if vec is not None and resume is None:
+        harness["vec"] = vec
+    venv = make_envs(env_id, harness["env_kwargs"], harness["n_envs"], seed, harness.get("vec", "auto"))
     norm = harness["normalize"]
     if latest is not None:
         venv = VecNormalize.load(str(out / latest["vecnormalize"]), venv) if latest.get("vecnormalize") else venv

@@ -17,8 +17,10 @@ from gymnasium import spaces
 from oculomotor_env import kinematics as kin
 from oculomotor_env.model import STRANDS
 from oculomotor_env.plant import Plant, PlantDivergenceError
+from oculomotor_env.units import GF
 
 _R2D = 180.0 / math.pi
+_INV_GF = 1.0 / GF
 
 # name, size, scale (observation = value / scale), unit of the value, description
 OBSERVATION_LAYOUT = (
@@ -46,6 +48,11 @@ def _layout():
 
 
 OBSERVATION_STRUCTURE, OBS_SIZE = _layout()
+# slices of the hot path, from the layout (one source)
+(_O_QUAT, _O_OMEGA, _O_GAZE, _O_TARGET, _O_ERR, _O_TORSION, _O_ACT, _O_LEN, _O_VEL, _O_PULLEY,
+ _O_PHASE) = (OBSERVATION_STRUCTURE[name]["slice"] for name, *_ in OBSERVATION_LAYOUT)
+# _observe writes entries 4:14 (angular velocity .. torsion) as one block and the phase at the end
+assert (_O_OMEGA.start, _O_TORSION.stop, _O_PHASE.start, OBS_SIZE) == (4, 14, 44, 45), "update _observe"
 
 def _observation_table() -> str:
     rows = ["| slice | name | unit of value | scale | description |", "|---|---|---|---|---|"]
@@ -112,6 +119,67 @@ def with_spec_sections(doc: str) -> str:
 REWARD_TERMS = ("reward_gaze", "reward_effort", "reward_hold_velocity", "reward_torsion", "reward_pulley", "reward_divergence")
 
 
+# ---------------------------------------------------------------------- shared scalar math
+# One implementation for the single env and the batched vector env (envs/vector.py), on plain
+# Python floats, so that both compute bit-identical observations and rewards.
+
+def nonlinear_entries(r, w, qw, qx, target) -> tuple[tuple, tuple, float, float]:
+    """Observation entries 4:14 (angular velocity, gaze, target, error, torsion) and the cached
+    (line of sight, torsion deg, speed deg/s), from the globe's rotation matrix ``r`` (9, row
+    major), its local angular velocity ``w`` (rad/s), the quaternion's w and x, the target (deg)."""
+    wx, wy, wz = w
+    sign = 1.0 if qw >= 0 else -1.0
+    torsion = 2.0 * math.atan2(sign * qx, sign * qw) * _R2D
+    gx, gy, gz = r[0], r[3], r[6]  # the line of sight: the eye's x axis in the head frame
+    h = -math.atan2(gy, gx) * _R2D
+    v = math.asin(max(-1.0, min(1.0, gz))) * _R2D
+    tx, ty = target
+    block = (
+        (r[0] * wx + r[1] * wy + r[2] * wz) * _R2D,
+        (r[3] * wx + r[4] * wy + r[5] * wz) * _R2D,
+        (r[6] * wx + r[7] * wy + r[8] * wz) * _R2D,
+        h, v, tx, ty, tx - h, ty - v, torsion,
+    )
+    return block, (gx, gy, gz), torsion, math.sqrt(wx * wx + wy * wy + wz * wz) * _R2D
+
+
+def gaze_error_deg(g, t) -> float:
+    """Angle between the line of sight ``g`` and the target direction ``t`` (unit 3-vectors), deg."""
+    return math.acos(max(-1.0, min(1.0, g[0] * t[0] + g[1] * t[1] + g[2] * t[2]))) * _R2D
+
+
+def reward_terms(w: dict, hold_radius_deg: float, err, effort: float, pulley: float) -> tuple:
+    """The six reward terms in REWARD_TERMS order (see the spec's Reward section)."""
+    gaze_error, speed, torsion = err
+    return (
+        -w["gaze"] * gaze_error,
+        -w["effort"] * effort,
+        -w["hold_velocity"] * speed if gaze_error <= hold_radius_deg else 0.0,
+        -w["torsion"] * abs(torsion),
+        -w["pulley"] * pulley,
+        0.0,
+    )
+
+
+def effort(a) -> float:
+    """Sum of squared innervations, accumulated in STRANDS order (the batched env does the same)."""
+    total = 0.0
+    for x in a.tolist():
+        total += x * x
+    return total
+
+
+def distance_mm(x, lo: int, hi: int) -> float:
+    """Distance (mm) between the points x[lo:lo+3] and x[hi:hi+3] (metres), summed in x, y, z order."""
+    dx, dy, dz = x[lo] - x[hi], x[lo + 1] - x[hi + 1], x[lo + 2] - x[hi + 2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz) * 1e3
+
+
+def sum_terms(values) -> float:
+    g, e, hv, t, p, d = values
+    return g + e + hv + t + p + d
+
+
 class OculomotorEnv(gym.Env):
     """Base class; see :class:`FixationEnv` and :class:`SaccadeEnv` for the specs."""
 
@@ -174,7 +242,18 @@ class OculomotorEnv(gym.Env):
                 for name, info in OBSERVATION_STRUCTURE.items()
             })
         self._scales = np.concatenate([np.full(size, scale) for _, size, scale, _, _ in OBSERVATION_LAYOUT])
-        self._obs = np.zeros(OBS_SIZE)
+        self._inv_scales = 1.0 / self._scales
+        self._obs = np.zeros(OBS_SIZE)  # raw values (user units), filled in place each step
+        self._scaled = np.zeros(OBS_SIZE)
+        self._symmetric = action_mode == "symmetric"
+        # index arrays into MjData for the hot path (the plant's own bookkeeping)
+        pl = self.plant
+        self._has_act = pl._has_act
+        self._ix_p2i = np.concatenate([pl._pulley_site, pl._insertion_site[:2]])
+        d = pl.data  # views into MjData, cached: attribute access costs as much as the arithmetic
+        self._v_ctrl, self._v_site_xpos = d.ctrl, d.site_xpos
+        self._setup_gather()
+        self._gaze_dir, self._speed, self._torsion = (1.0, 0.0, 0.0), 0.0, 0.0
         self.target_deg = np.zeros(2)
         self._steps = 0
         self._renderer = None
@@ -198,12 +277,14 @@ class OculomotorEnv(gym.Env):
         self._steps = 0
         self._start(options)
         obs = self._observe()
-        info = self._info(self._errors(), {k: 0.0 for k in REWARD_TERMS}, diverged=False)
+        info = self._info(self._errors(), dict.fromkeys(REWARD_TERMS, 0.0), diverged=False)
         return obs, info
 
     def step(self, action):
+        # The hot path: index arrays are precomputed in __init__; readouts come straight from
+        # MjData views (no property chains, no repeated kinematics).
         a = self._to_innervation(action)
-        self.plant.set_innervation(a)
+        self._v_ctrl[:8] = a
         diverged = False
         try:
             self.plant.step(self.n_substeps)
@@ -211,7 +292,7 @@ class OculomotorEnv(gym.Env):
             diverged = True
         self._steps += 1
         if diverged:
-            terms = {k: 0.0 for k in REWARD_TERMS}
+            terms = dict.fromkeys(REWARD_TERMS, 0.0)
             terms["reward_divergence"] = -self.weights["divergence"]
             obs = self._last_obs
             err = (math.nan, math.nan, math.nan)
@@ -219,23 +300,25 @@ class OculomotorEnv(gym.Env):
             obs = self._observe()
             err = self._errors()
             terms = self._reward_terms(a, err)
-        reward = float(sum(terms.values()))
+        reward = sum_terms(terms.values())
         truncated = (not diverged) and self._steps >= self.max_steps
-        info = self._info(err, terms, diverged)
+        info = self._info(err, terms, diverged, a)
         if self.render_mode == "human":
             self.render()
         return obs, reward, diverged, truncated, info
 
     # ------------------------------------------------------------------ pieces
     def _to_innervation(self, action) -> np.ndarray:
-        a = np.asarray(action, dtype=float)
+        a = np.array(action, dtype=float)  # a copy: the caller's array is never modified
         if a.shape != (8,):
             raise ValueError(f"action must have shape (8,) in the order {list(STRANDS)}, got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
+        if not math.isfinite(a @ a):
             raise ValueError(f"action contains NaN or inf for {[STRANDS[i] for i in np.flatnonzero(~np.isfinite(a))]}")
-        if self.action_mode == "symmetric":
-            a = 0.5 * (a + 1.0)
-        return np.clip(a, 0.0, 1.0)
+        if self._symmetric:
+            a += 1.0
+            a *= 0.5
+        np.maximum(a, 0.0, out=a)
+        return np.minimum(a, 1.0, out=a)
 
     @property
     def target_deg(self) -> np.ndarray:
@@ -246,68 +329,119 @@ class OculomotorEnv(gym.Env):
     def target_deg(self, value) -> None:
         self._target_deg = np.asarray(value, dtype=float)
         self._target_dir = kin.gaze_direction(kin.listing_quat(*self._target_deg))  # once per target
+        self._target_list, self._target_dir_list = self._target_deg.tolist(), self._target_dir.tolist()
 
     def _errors(self) -> tuple[float, float, float]:
-        """(gaze error deg, eye speed deg/s, torsion deg)."""
-        p = self.plant
-        err = math.degrees(math.acos(max(-1.0, min(1.0, float(p.gaze_direction @ self._target_dir)))))
-        return err, p.eye_speed_deg_s, p.torsion_deg
+        """(gaze error deg, eye speed deg/s, torsion deg), from the readouts of the last _observe."""
+        return gaze_error_deg(self._gaze_dir, self._target_dir_list), self._speed, self._torsion
 
     def _reward_terms(self, a: np.ndarray, err) -> dict:
-        gaze_error, speed, torsion = err
-        w = self.weights
-        hold = gaze_error <= self.hold_radius_deg
-        pulley = float(np.sum((self.plant.pulley_to_insertion_mm - self._pulley_ref) ** 2)) if w["pulley"] else 0.0
-        return {
-            "reward_gaze": -w["gaze"] * gaze_error,
-            "reward_effort": -w["effort"] * float(a @ a),
-            "reward_hold_velocity": -w["hold_velocity"] * speed if hold else 0.0,
-            "reward_torsion": -w["torsion"] * abs(torsion),
-            "reward_pulley": -w["pulley"] * pulley,
-            "reward_divergence": 0.0,
-        }
+        pulley = 0.0
+        if self.weights["pulley"]:
+            d0, d1 = (self._p2i - self._pulley_ref).tolist()
+            pulley = d0 * d0 + d1 * d1
+        return dict(zip(REWARD_TERMS, reward_terms(self.weights, self.hold_radius_deg, err, effort(a), pulley)))
+
+    def _pulley_to_insertion(self) -> np.ndarray:
+        """LR and MR pulley-to-insertion distances (mm) at the current state."""
+        x = self._v_site_xpos[self._ix_p2i].ravel().tolist()  # LR pulley, MR pulley, LR insertion, MR insertion
+        return np.array((distance_mm(x, 0, 6), distance_mm(x, 3, 9)))
+
+    def _setup_gather(self) -> None:
+        """Precompute one gather (index + affine map) from MjData to the observation's linear entries.
+
+        Each numpy call costs about a microsecond here, as much as the arithmetic, so the hot
+        path concatenates the few MjData arrays it reads, gathers once and maps affinely; the
+        nonlinear entries (angular velocity in the head frame, Fick angles, errors, torsion) are
+        a handful of scalars done in Python.
+        """
+        pl, m, d = self.plant, self.plant.model, self.plant.data
+        sources = {"qpos": d.qpos, "qvel": d.qvel, "act": d.act, "ten_length": d.ten_length,
+                   "ten_velocity": d.ten_velocity, "site_xpos": d.site_xpos.reshape(-1),
+                   "xmat": d.xmat[pl._globe_body], "actuator_force": d.actuator_force[:8],
+                   "warning": pl._warn_numbers[pl._warn_ids]}  # instability counters (the batched env's check)
+        offset, starts = 0, {}
+        for name, arr in sources.items():
+            starts[name] = offset
+            offset += arr.size
+        self._views = tuple(sources.values())
+        idx, gain, bias = np.zeros(OBS_SIZE, dtype=int), np.zeros(OBS_SIZE), np.zeros(OBS_SIZE)
+
+        def put(sl, src, ids, g=1.0, b=0.0):
+            idx[sl] = starts[src] + np.asarray(ids)
+            gain[sl], bias[sl] = g, b
+
+        put(_O_QUAT, "qpos", np.arange(pl._ball_qpos, pl._ball_qpos + 4))
+        if pl._has_act:
+            act = np.arange(8)[pl._act_adr] if isinstance(pl._act_adr, slice) else pl._act_adr
+            put(_O_ACT, "act", act)
+        strands = np.asarray(pl._strand_tendon)
+        put(_O_LEN, "ten_length", strands, 1.0 / pl._lopt, -(pl._lts + pl._lopt) / pl._lopt)
+        put(_O_VEL, "ten_velocity", strands, 1e3)
+        sites = (3 * np.asarray(pl._pulley_site)[:, None] + np.arange(3)).ravel()
+        put(_O_PULLEY, "site_xpos", sites, 1e3, -pl._pulley_rest_mm.ravel())
+        self._gather, self._gain, self._bias = idx, gain, bias
+        self._cat_R = starts["xmat"]
+        self._cat_w = starts["qvel"] + pl._ball_dof
+        # for the batched env: strand lengths, active forces and the pulley/insertion sites in ``cat``
+        self._cat_len = starts["ten_length"] + strands
+        self._cat_force = slice(starts["actuator_force"], starts["actuator_force"] + 8)
+        self._cat_warning = slice(starts["warning"], starts["warning"] + sources["warning"].size)
+        self._cat_p2i = starts["site_xpos"] + (3 * self._ix_p2i[:, None] + np.arange(3)).ravel()
 
     def _observe(self):
-        p, o = self.plant, self._obs
-        S = OBSERVATION_STRUCTURE
-        fick = p.fick_deg
-        o[S["quaternion"]["slice"]] = p.quaternion
-        o[S["angular_velocity"]["slice"]] = p.angular_velocity_deg_s
-        o[S["gaze"]["slice"]] = fick[:2]
-        o[S["target"]["slice"]] = self.target_deg
-        o[S["gaze_error"]["slice"]] = self.target_deg - fick[:2]
-        o[S["torsion"]["slice"]] = p.torsion_deg
-        o[S["activation"]["slice"]] = p.activation
-        o[S["strand_length"]["slice"]] = p.normalized_fiber_length - 1.0
-        o[S["strand_velocity"]["slice"]] = p.strand_velocity_mm_s
-        o[S["pulley_shift"]["slice"]] = p.pulley_shift_mm.ravel()
-        o[S["phase"]["slice"]] = self._steps / self.max_steps
-        flat = np.clip(o / self._scales, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        """Fill the observation (user units in ``_obs``, scaled and clipped in the return value);
+        also caches gaze direction, speed and torsion for the reward."""
+        self.plant.refresh_actuation()  # fresh active forces for the info's tension
+        cat = np.concatenate(self._views)
+        self._cat = cat
+        o = cat[self._gather]  # the linear entries; the others are overwritten below
+        o *= self._gain
+        o += self._bias
+        r = cat[self._cat_R : self._cat_R + 9].tolist()
+        w = cat[self._cat_w : self._cat_w + 3].tolist()
+        o[4:14], self._gaze_dir, self._torsion, self._speed = nonlinear_entries(r, w, o[0], o[1], self._target_list)
+        if not self._has_act:
+            o[_O_ACT] = self._v_ctrl[:8]
+        o[44] = self._steps / self.max_steps
+        self._obs = o
+        x = cat[self._cat_p2i].tolist()
+        self._p2i = np.array((distance_mm(x, 0, 6), distance_mm(x, 3, 9)))
+        sc = o * self._inv_scales
+        np.maximum(sc, -OBS_BOUND, out=sc)
+        np.minimum(sc, OBS_BOUND, out=sc)
+        flat = sc.astype(np.float32)
         self._last_obs = flat if self.observation_mode == "flat" else self._as_dict(flat)
         return self._last_obs
+
+    def _tension(self) -> np.ndarray:
+        """Strand tensions (gf) from the last observation's gather: the formula of Plant.tension_g."""
+        cat, pl = self._cat, self.plant
+        return np.array([k * (x - s) * (x - s) * (x > s) - f * _INV_GF for k, x, s, f in zip(
+            pl._passive_k2_gf_list, cat[self._cat_len].tolist(), pl._passive_slack_list, cat[self._cat_force].tolist())])
 
     @staticmethod
     def _as_dict(flat: np.ndarray) -> dict:
         return {name: flat[info["slice"]].copy() for name, info in OBSERVATION_STRUCTURE.items()}
 
-    def _info(self, err, terms: dict, diverged: bool) -> dict:
+    def _info(self, err, terms: dict, diverged: bool, innervation: np.ndarray | None = None) -> dict:
         gaze_error, speed, torsion = err
-        p = self.plant
-        info = {
-            **terms,
-            "gaze_error_deg": gaze_error,
-            "eye_speed_deg_s": speed,
-            "torsion_deg": torsion,
-            "gaze_deg": p.fick_deg[:2],
-            "target_deg": self.target_deg.copy(),
-            "innervation": p.innervation,
-            "activation": p.activation,
-            "tension_g": p.tension_g,
-            "pulley_shift_mm": p.pulley_shift_mm,
-            "pulley_to_insertion_mm": p.pulley_to_insertion_mm,
-            "time_s": self._steps * self.control_interval,
-            "diverged": diverged,
-        }
+        o, p = self._obs, self.plant
+        info = terms  # a fresh dict per step: the reward terms plus the readouts below
+        info.update(
+            gaze_error_deg=gaze_error,
+            eye_speed_deg_s=speed,
+            torsion_deg=torsion,
+            gaze_deg=o[_O_GAZE],  # views of this step's own observation array (never written again)
+            target_deg=self._target_deg.copy(),
+            innervation=p.data.ctrl[:8].copy() if innervation is None else innervation,
+            activation=o[_O_ACT],
+            tension_g=self._tension(),
+            pulley_shift_mm=o[_O_PULLEY].reshape(2, 3),
+            pulley_to_insertion_mm=self._p2i,
+            time_s=self._steps * self.control_interval,
+            diverged=diverged,
+        )
         info.update(self._task_info(gaze_error, speed))
         return info
 

@@ -158,6 +158,7 @@ class SaccadeEnv(OculomotorEnv):
             states.update(settled_states(self.plant, [key]))
         self.plant.set_state(states[key])
         self.start_deg, self.target_deg = start, np.asarray(target, dtype=float)
+        self._amplitude = float(np.linalg.norm(self.target_deg - self.start_deg))
         self._still, self._success = 0, False
 
     def _task_info(self, gaze_error: float, speed: float) -> dict:
@@ -165,14 +166,14 @@ class SaccadeEnv(OculomotorEnv):
             near = gaze_error <= self.success_radius_deg and speed < self.success_speed_deg_s
             self._still = self._still + 1 if near else 0
             self._success = self._success or self._still >= self.success_hold_steps
-        amp = float(np.linalg.norm(self.target_deg - self.start_deg))
-        return {"is_success": self._success, "start_deg": self.start_deg.copy(), "amplitude_deg": amp}
+        return {"is_success": self._success, "start_deg": self.start_deg.copy(), "amplitude_deg": self._amplitude}
 
     def _task_state(self) -> dict:
         return {"still": self._still, "success": self._success, "start": self.start_deg.copy()}
 
     def _set_task_state(self, state: dict) -> None:
         self._still, self._success, self.start_deg = state["still"], state["success"], state["start"]
+        self._amplitude = float(np.linalg.norm(self.target_deg - self.start_deg))
 
 
 SaccadeEnv.__doc__ = with_spec_sections(SaccadeEnv.__doc__)

@@ -1,0 +1,618 @@
+"""Evaluate a policy on a task: per-episode and summarised physiological metrics, plots.
+
+``oculomotor evaluate --policy {qp,qp-unconstrained,random,PATH} --task {fixation,saccade}
+--episodes N --seed S --out DIR`` (this module's :func:`evaluate`) runs N deterministic episodes,
+episode i with ``reset(seed=S + i)``, and writes ``DIR/metrics.json`` and PNG figures.
+
+Policies: ``qp`` is the paper's QP controller (:class:`agents.QPPolicy`), ``qp-unconstrained`` the
+same without the OL > GL differential constraint (the control condition), ``random`` uniform
+samples from the env's action space (seeded by S), and a PATH a trained agent
+(:func:`agents.load_policy`), evaluated on its own env (env id and kwargs saved with it).
+
+Conventions (all in the metric functions below, which are pure functions of arrays):
+
+* An episode's trajectory is the reset sample (t = 0, the target jump of a saccade) plus one
+  sample per env step (every control interval). Kinematic metrics (time to target, saccade
+  timing, overshoot, the velocity profile) use every sample; per-step quantities (effort,
+  torsion, OL - GL, the fixation curve) use the step samples only (what the policy commanded).
+* Saccade onset/offset: the velocity-threshold convention (20 deg/s, the env's still speed):
+  onset where the eye speed first reaches the threshold, offset where it falls back below it
+  after the peak, both interpolated linearly between samples; duration = offset - onset (null if
+  the speed never exceeds the threshold or never falls back below it before the episode ends).
+* Main course: step samples with speed >= 20 deg/s between onset and offset. Fixation samples:
+  every step of the fixation task; for the saccade task the steps slower than 20 deg/s after the
+  offset (every slow step if no saccade was made at all; none if the saccade never ended).
+* Time to target: the first time the gaze error falls below the env's success radius (0.5 deg)
+  and stays below it to the end of the episode (interpolated; null if it never does).
+* Overshoot: the largest excursion of the gaze beyond the target, projected on the unit vector
+  from start to target (0 if none).
+* Antagonist (saccades > 10 deg): MR for abducting saccades (target horizontal > start
+  horizontal), LR for adducting ones; its peak innervation (max of GL and OL, and each) over the
+  main course.
+* Summaries: {"mean", "median", "interval95": [2.5th, 97.5th percentile of the per-episode
+  values], "n"} over the finite values (NaN, e.g. a diverged episode, is left out; all null when
+  n = 0). The success rate is the summary of the per-episode 0/1 values. metrics.json holds no
+  NaN: missing values are null.
+* For the saccade task, evaluate also runs one reference saccade, ``reset(seed=S + N,
+  options={"start_deg": [-10, 0], "target_deg": [10, 0]})``, so that every policy has a 20 deg
+  velocity profile; it is reported under ``velocity_profile_20deg`` only (not in ``per_episode``,
+  ``saccades`` or ``summary``), which shows the episode (seeded or reference) whose amplitude is
+  closest to 20 deg.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import platform
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from oculomotor_env.model import STRANDS
+
+TASKS = {"fixation": "Oculomotor/Fixation-v0", "saccade": "Oculomotor/Saccade-v0"}
+BUILTIN_POLICIES = ("qp", "qp-unconstrained", "random")
+SPEED_THRESHOLD_DEG_S = 20.0
+ANTAGONIST_MIN_AMPLITUDE_DEG = 10.0
+REFERENCE_SACCADE = {"start_deg": [-10.0, 0.0], "target_deg": [10.0, 0.0]}
+CURVE_CENTERS_DEG = tuple(float(c) for c in np.arange(-30.0, 30.0 + 1e-9, 5.0))
+CURVE_BIN_DEG = 5.0
+MUSCLES = ("LR", "MR")
+_IDX = {n: i for i, n in enumerate(STRANDS)}
+
+
+# ------------------------------------------------------------------------------ pure metric functions
+def _f(x) -> np.ndarray:
+    return np.asarray(x, dtype=float)
+
+
+def _cross(t0: float, v0: float, t1: float, v1: float, level: float) -> float:
+    """Time where the segment (t0, v0)-(t1, v1) crosses ``level`` (t1 if not interpolable)."""
+    if not (math.isfinite(v0) and math.isfinite(v1)) or v1 == v0:
+        return float(t1)
+    return float(t0 + (level - v0) / (v1 - v0) * (t1 - t0))
+
+
+def peak_velocity(speed) -> float | None:
+    """Maximum eye speed (NaN-safe; None if there is no finite sample)."""
+    v = _f(speed)
+    return float(np.nanmax(v)) if np.isfinite(v).any() else None
+
+
+def saccade_timing(t_ms, speed, threshold: float = SPEED_THRESHOLD_DEG_S) -> tuple[float | None, float | None]:
+    """(onset, offset) of the saccade in the units of ``t_ms``, by the velocity threshold.
+
+    Onset: where the speed first reaches ``threshold``; offset: where it first falls back below
+    it after the peak; both interpolated linearly between samples. ``(None, None)`` if the speed
+    never reaches the threshold; offset None if it does not fall back below before the end.
+    """
+    t, v = _f(t_ms), _f(speed)
+    if t.shape != v.shape or t.ndim != 1:
+        raise ValueError(f"t_ms and speed must be 1-D arrays of one length, got shapes {t.shape} and {v.shape}")
+    fast = np.where(np.isfinite(v), v, -np.inf) >= threshold
+    if not fast.any():
+        return None, None
+    i = int(np.argmax(fast))
+    onset = float(t[0]) if i == 0 else _cross(t[i - 1], v[i - 1], t[i], v[i], threshold)
+    peak = int(np.nanargmax(v))
+    after = np.flatnonzero(np.where(np.isfinite(v[peak:]), v[peak:], np.inf) < threshold)
+    if not after.size:
+        return onset, None
+    k = peak + int(after[0])
+    return onset, _cross(t[k - 1], v[k - 1], t[k], v[k], threshold)
+
+
+def saccade_duration_ms(t_ms, speed, threshold: float = SPEED_THRESHOLD_DEG_S) -> float | None:
+    """Offset minus onset (:func:`saccade_timing`), or None."""
+    onset, offset = saccade_timing(t_ms, speed, threshold)
+    return None if onset is None or offset is None else offset - onset
+
+
+def overshoot_deg(gaze_deg, start_deg, target_deg) -> float | None:
+    """Largest excursion of the gaze beyond the target along start -> target (deg, >= 0).
+
+    ``gaze_deg`` is (N, 2) (or (N,) for 1-D); None if start == target or no finite sample.
+    """
+    g = _f(gaze_deg)
+    g = g[:, None] if g.ndim == 1 else g
+    s, e = np.atleast_1d(_f(start_deg)), np.atleast_1d(_f(target_deg))
+    d = e - s
+    norm = float(np.linalg.norm(d))
+    if norm == 0.0 or not math.isfinite(norm):
+        return None
+    beyond = (g - e) @ (d / norm)
+    if not np.isfinite(beyond).any():
+        return None
+    return max(0.0, float(np.nanmax(beyond)))
+
+
+def time_to_target_ms(t_ms, error_deg, radius_deg: float = 0.5) -> float | None:
+    """First time the error falls below ``radius_deg`` and stays below it to the end (interpolated).
+
+    ``t_ms[0]`` if it is below from the start; None if the last sample is not below (or NaN).
+    """
+    t, err = _f(t_ms), _f(error_deg)
+    if t.shape != err.shape or t.ndim != 1 or not t.size:
+        raise ValueError(f"t_ms and error_deg must be non-empty 1-D arrays of one length, got {t.shape}, {err.shape}")
+    inside = np.where(np.isfinite(err), err, np.inf) < radius_deg
+    if not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    if not outside.size:
+        return float(t[0])
+    j = int(outside[-1]) + 1
+    return _cross(t[j - 1], err[j - 1], t[j], err[j], radius_deg)
+
+
+def bin_by_position(x, values, centers=CURVE_CENTERS_DEG, width: float = CURVE_BIN_DEG) -> tuple[np.ndarray, np.ndarray]:
+    """Pool samples into bins [c - width/2, c + width/2) around each centre.
+
+    ``x`` (N,), ``values`` (N,) or (N, k). Returns (counts (B,), means (B, k), NaN where empty).
+    Samples outside every bin or with a non-finite ``x`` are dropped.
+    """
+    x = _f(x)
+    vals = _f(values)
+    vals = vals[:, None] if vals.ndim == 1 else vals
+    if vals.shape[0] != x.shape[0]:
+        raise ValueError(f"x has {x.shape[0]} samples but values has {vals.shape[0]}")
+    centers = _f(centers)
+    counts = np.zeros(len(centers), dtype=int)
+    means = np.full((len(centers), vals.shape[1]), np.nan)
+    for b, c in enumerate(centers):
+        sel = (x >= c - width / 2) & (x < c + width / 2)
+        counts[b] = int(sel.sum())
+        if counts[b]:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # an all-NaN column stays NaN
+                means[b] = np.nanmean(vals[sel], axis=0)
+    return counts, means
+
+
+def fixation_curve(gaze_h_deg, innervation, pulley_to_insertion_mm, centers=CURVE_CENTERS_DEG,
+                   width: float = CURVE_BIN_DEG) -> list[dict]:
+    """The innervation-versus-position curve (paper Figure 2) from pooled fixation samples.
+
+    ``innervation`` (N, 8) in STRANDS order, ``pulley_to_insertion_mm`` (N, 2) for LR, MR.
+    One dict per bin: center_deg, n, innervation {strand: mean}, ol_minus_gl {LR, MR},
+    pulley_to_insertion_mm {LR, MR} (None where the bin is empty).
+    """
+    inn = _f(innervation).reshape(-1, len(STRANDS))
+    p2i = _f(pulley_to_insertion_mm).reshape(-1, len(MUSCLES))
+    diff = np.stack([inn[:, _IDX[f"{m}_OL"]] - inn[:, _IDX[f"{m}_GL"]] for m in MUSCLES], axis=1)
+    counts, means = bin_by_position(gaze_h_deg, np.concatenate([inn, diff, p2i], axis=1), centers, width)
+
+    def val(x):
+        return float(x) if math.isfinite(x) else None
+
+    rows = []
+    for c, n, m in zip(_f(centers), counts, means):
+        rows.append({
+            "center_deg": float(c), "n": int(n),
+            "innervation": {s: val(m[i]) for i, s in enumerate(STRANDS)},
+            "ol_minus_gl": {mu: val(m[8 + j]) for j, mu in enumerate(MUSCLES)},
+            "pulley_to_insertion_mm": {mu: val(m[10 + j]) for j, mu in enumerate(MUSCLES)},
+        })
+    return rows
+
+
+def summary_stats(values) -> dict:
+    """{"mean", "median", "interval95": [p2.5, p97.5], "n"} of the finite values (None-safe)."""
+    v = np.array([np.nan if x is None else float(x) for x in values], dtype=float)
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return {"mean": None, "median": None, "interval95": [None, None], "n": 0}
+    lo, hi = np.percentile(v, [2.5, 97.5])
+    return {"mean": float(v.mean()), "median": float(np.median(v)), "interval95": [float(lo), float(hi)],
+            "n": int(v.size)}
+
+
+def linear_fit_at(x, y, at) -> list[float] | None:
+    """Least-squares line y = a x + b through the finite pairs, evaluated at ``at`` (None if < 2 x values)."""
+    x, y = _f(x), _f(y)
+    ok = np.isfinite(x) & np.isfinite(y)
+    if len(np.unique(x[ok])) < 2:
+        return None
+    a, b = np.polyfit(x[ok], y[ok], 1)
+    return [float(a * z + b) for z in np.atleast_1d(at)]
+
+
+# ------------------------------------------------------------------------------ episodes
+class RandomPolicy:
+    """Uniform samples from an action space, seeded once (``predict`` ignores the observation)."""
+
+    def __init__(self, action_space, seed: int):
+        self.action_space = action_space
+        self.action_space.seed(int(seed))
+
+    def predict(self, observation=None, state=None, episode_start=None, deterministic: bool = True):
+        return self.action_space.sample(), state
+
+
+def run_trajectory(env, policy, seed: int, options: dict | None = None) -> dict:
+    """One episode; the reset sample plus one sample per step, as arrays in user units."""
+    obs, info = env.reset(seed=int(seed), options=options)
+    samples = [info]
+    done = False
+    while not done:
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        samples.append(info)
+        done = terminated or truncated
+
+    def arr(key, shape=()):
+        return np.array([np.asarray(s.get(key, np.full(shape, np.nan)), dtype=float) for s in samples])
+
+    last = samples[-1]
+    start = np.asarray(last.get("start_deg", samples[0]["target_deg"]), dtype=float)
+    target = np.asarray(last["target_deg"], dtype=float)
+    amp = last.get("amplitude_deg")
+    return {
+        "seed": int(seed),
+        "time_ms": arr("time_s") * 1e3,
+        "gaze_deg": arr("gaze_deg", (2,)),
+        "error_deg": arr("gaze_error_deg"),
+        "speed_deg_s": arr("eye_speed_deg_s"),
+        "torsion_deg": arr("torsion_deg"),
+        "innervation": arr("innervation", (len(STRANDS),)),
+        "pulley_to_insertion_mm": arr("pulley_to_insertion_mm", (len(MUSCLES),)),
+        "start_deg": start, "target_deg": target,
+        "amplitude_deg": float(np.linalg.norm(target - start)) if amp is None else float(amp),
+        "success": bool(last.get("is_success", False)),
+        "diverged": bool(last.get("diverged", False)),
+    }
+
+
+def _mean(x) -> float | None:
+    x = _f(x)
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if x.size else None
+
+
+def _max(x) -> float | None:
+    x = _f(x)
+    x = x[np.isfinite(x)]
+    return float(x.max()) if x.size else None
+
+
+def episode_metrics(traj: dict, task: str, radius_deg: float = 0.5,
+                    threshold: float = SPEED_THRESHOLD_DEG_S) -> tuple[dict, np.ndarray]:
+    """Per-episode metrics of a :func:`run_trajectory` result, and the fixation-sample mask."""
+    t, v, inn = traj["time_ms"], traj["speed_deg_s"], traj["innervation"]
+    step = np.arange(len(t)) >= 1
+    with np.errstate(invalid="ignore"):
+        slow = v < threshold
+        fast = v >= threshold
+    row = {
+        "seed": traj["seed"],
+        "start_deg": traj["start_deg"].tolist(), "target_deg": traj["target_deg"].tolist(),
+        "success": traj["success"], "diverged": traj["diverged"], "steps": int(step.sum()),
+        "endpoint_error_deg": float(traj["error_deg"][-1]),
+        "time_to_target_ms": time_to_target_ms(t, traj["error_deg"], radius_deg),
+        "effort": float(np.nansum(inn[step] ** 2)),
+        "torsion_mean_abs_deg": _mean(np.abs(traj["torsion_deg"][step])),
+        "torsion_max_abs_deg": _max(np.abs(traj["torsion_deg"][step])),
+    }
+    if task == "saccade":
+        onset, offset = saccade_timing(t, v, threshold)
+        main = step & fast & (t >= (onset if onset is not None else np.inf)) & (t <= (offset if offset is not None else np.inf))
+        if onset is None:
+            fix = step & slow
+        elif offset is None:
+            fix = np.zeros_like(step)
+        else:
+            fix = step & slow & (t > offset)
+        row.update({
+            "amplitude_deg": traj["amplitude_deg"],
+            "peak_velocity_deg_s": peak_velocity(v),
+            "onset_ms": onset, "offset_ms": offset,
+            "duration_ms": None if onset is None or offset is None else offset - onset,
+            "overshoot_deg": overshoot_deg(traj["gaze_deg"], traj["start_deg"], traj["target_deg"]),
+        })
+    else:
+        main, fix = np.zeros_like(step), step
+        row.update({"amplitude_deg": None, "peak_velocity_deg_s": None, "onset_ms": None, "offset_ms": None,
+                    "duration_ms": None, "overshoot_deg": None})
+    row["ol_minus_gl"] = {
+        m: {phase: _mean(inn[mask, _IDX[f"{m}_OL"]] - inn[mask, _IDX[f"{m}_GL"]])
+            for phase, mask in (("fixation", fix), ("saccade", main))}
+        for m in MUSCLES
+    }
+    antagonist = None
+    dh = float(traj["target_deg"][0] - traj["start_deg"][0])
+    if task == "saccade" and traj["amplitude_deg"] > ANTAGONIST_MIN_AMPLITUDE_DEG and dh != 0.0:
+        m = "MR" if dh > 0 else "LR"
+        gl, ol = _max(inn[main, _IDX[f"{m}_GL"]]), _max(inn[main, _IDX[f"{m}_OL"]])
+        antagonist = {"muscle": m, "GL": gl, "OL": ol, "peak": None if gl is None else max(gl, ol)}
+    row["antagonist_peak_innervation"] = antagonist
+    return row, fix
+
+
+def summarize_episodes(rows: list[dict]) -> dict:
+    def s(key):
+        return summary_stats([r[key] for r in rows])
+
+    ant = [r["antagonist_peak_innervation"] for r in rows if r["antagonist_peak_innervation"] is not None]
+    return {
+        "endpoint_error_deg": s("endpoint_error_deg"),
+        "success_rate": summary_stats([float(r["success"]) for r in rows]),
+        "time_to_target_ms": s("time_to_target_ms"),
+        "overshoot_deg": s("overshoot_deg"),
+        "effort": s("effort"),
+        "torsion_deg": {"mean_abs": s("torsion_mean_abs_deg"), "max_abs": s("torsion_max_abs_deg")},
+        "ol_minus_gl": {m: {p: summary_stats([r["ol_minus_gl"][m][p] for r in rows]) for p in ("fixation", "saccade")}
+                        for m in MUSCLES},
+        "antagonist_peak_innervation": summary_stats([a["peak"] for a in ant]),
+        "antagonist_peak_innervation_by_layer": {k: summary_stats([a[k] for a in ant]) for k in ("GL", "OL")},
+        "amplitude_deg": s("amplitude_deg"),
+        "peak_velocity_deg_s": s("peak_velocity_deg_s"),
+        "duration_ms": s("duration_ms"),
+    }
+
+
+# ------------------------------------------------------------------------------ the evaluation
+def _env_task(env_id: str) -> str | None:
+    bare = env_id.split(":")[-1]
+    return next((k for k, v in TASKS.items() if v == bare), None)
+
+
+def make_policy(policy: str, task: str | None, seed: int, env_kwargs: dict | None = None,
+                controller_kwargs: dict | None = None):
+    """(policy object, env, task, env_id, env_kwargs, agent info or None) for a policy name or path."""
+    import gymnasium as gym
+
+    import oculomotor_env  # noqa: F401  (registers the ids)
+
+    if not isinstance(policy, str) or not policy:
+        raise ValueError(f"policy = {policy!r}; allowed: {', '.join(BUILTIN_POLICIES)} or the path of a trained agent")
+    if task is not None and task not in TASKS:
+        raise ValueError(f"task = {task!r}; allowed: {', '.join(TASKS)}")
+    agent = None
+    if policy in BUILTIN_POLICIES:
+        task = task or "saccade"
+        env_id, kwargs = TASKS[task], dict(env_kwargs or {})
+    else:
+        if not Path(policy).exists():
+            raise ValueError(f"policy = {policy!r} is neither one of {', '.join(BUILTIN_POLICIES)} nor an existing path")
+        from agents import load_policy
+
+        agent = load_policy(policy)
+        env_id, kwargs = agent.env_id, {**agent.env_kwargs, **(env_kwargs or {})}
+        agent_task = _env_task(env_id)
+        if agent_task is None:
+            raise ValueError(f"the agent at {policy} was trained on {env_id!r}, not one of {', '.join(TASKS.values())}")
+        if task is not None and task != agent_task:
+            raise ValueError(f"task = {task!r} contradicts the agent at {policy}, trained on {env_id} (task {agent_task!r})")
+        task = agent_task
+    env = gym.make(env_id, **kwargs)
+    if policy in ("qp", "qp-unconstrained"):
+        from agents import QPPolicy
+
+        ckw = dict(controller_kwargs or {})
+        if policy == "qp-unconstrained":
+            ckw["differential_constraint"] = False
+        pol = QPPolicy(env, **ckw)
+    elif policy == "random":
+        pol = RandomPolicy(env.action_space, seed)
+    else:
+        pol = agent
+        agent = {"path": policy, "algo": agent.meta.get("algo"), "seed": agent.meta.get("seed")}
+    return pol, env, task, env_id, kwargs, agent
+
+
+def _progress(total: int, enabled: bool, desc: str):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is normally installed
+        from oculomotor_env.analysis.reproduce import _Progress
+
+        bar = _Progress(total, enabled=enabled)
+        return lambda label: bar.update(1, label), bar.close
+    bar = tqdm(total=total, desc=desc, unit="ep", file=sys.stderr, disable=not enabled, leave=False)
+    return (lambda label: (bar.set_postfix_str(label, refresh=False), bar.update(1))), bar.close
+
+
+def jsonable(x):
+    """Plain JSON types; NaN and inf become None."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(float(x)) else None
+    return x
+
+
+def evaluate(policy: str = "qp", task: str | None = None, episodes: int = 100, seed: int = 0,
+             out: str | Path | None = None, *, env_kwargs: dict | None = None, controller_kwargs: dict | None = None,
+             progress: bool = True, figures: bool = True) -> dict:
+    """Run ``episodes`` seeded episodes of ``policy`` and return (and, with ``out``, write) the metrics."""
+    import mujoco
+
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
+        raise ValueError(f"episodes = {episodes!r}; need an integer >= 1")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed = {seed!r}; need an integer >= 0")
+    episodes, seed = int(episodes), int(seed)
+    t0 = time.perf_counter()
+    pol, env, task, env_id, kwargs, agent = make_policy(policy, task, seed, env_kwargs, controller_kwargs)
+    base = env.unwrapped
+    radius = float(getattr(base, "success_radius_deg", 0.5))
+    runs = [(seed + i, None) for i in range(episodes)]
+    if task == "saccade":
+        runs.append((seed + episodes, REFERENCE_SACCADE))
+    tick, close = _progress(len(runs), progress, f"{policy} {task}")
+    rows, fix_h, fix_inn, fix_p2i, profiles = [], [], [], [], []
+    try:
+        for s, options in runs:
+            traj = run_trajectory(env, pol, s, options)
+            row, fix = episode_metrics(traj, task, radius)
+            if task == "saccade":
+                profiles.append((traj["amplitude_deg"], options is not None, traj, row))
+            if options is None:
+                rows.append(row)
+                fix_h.append(traj["gaze_deg"][fix, 0])
+                fix_inn.append(traj["innervation"][fix])
+                fix_p2i.append(traj["pulley_to_insertion_mm"][fix])
+            tick(f"seed {s}")
+    finally:
+        close()
+        env.close()
+    profile = None
+    if profiles:
+        amp, ref, traj, row = min(profiles, key=lambda p: abs(p[0] - 20.0))
+        profile = {"amplitude_deg": amp, "episode": "reference" if ref else traj["seed"],
+                   "start_deg": traj["start_deg"].tolist(), "target_deg": traj["target_deg"].tolist(),
+                   "peak_velocity_deg_s": row["peak_velocity_deg_s"], "duration_ms": row["duration_ms"],
+                   "overshoot_deg": row["overshoot_deg"],
+                   "time_ms": traj["time_ms"].tolist(), "speed_deg_s": traj["speed_deg_s"].tolist()}
+    sacc = [r for r in rows if r["amplitude_deg"] is not None]
+    metrics = {
+        "policy": policy, "task": task, "env_id": env_id, "env_kwargs": kwargs, "episodes": episodes, "seed": seed,
+        "seeds": [seed, seed + episodes - 1], "agent": agent,
+        "controller_kwargs": ({**(controller_kwargs or {}), **({"differential_constraint": False}
+                                                              if policy == "qp-unconstrained" else {})}
+                              if policy in ("qp", "qp-unconstrained") else None),
+        "mujoco_version": mujoco.__version__, "python_version": platform.python_version(),
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "wall_s": time.perf_counter() - t0,
+        "success_radius_deg": radius, "speed_threshold_deg_s": SPEED_THRESHOLD_DEG_S,
+        "diverged_episodes": int(sum(r["diverged"] for r in rows)),
+        "summary": summarize_episodes(rows),
+        "saccades": {k: [r[k] for r in sacc] for k in ("amplitude_deg", "peak_velocity_deg_s", "duration_ms",
+                                                        "overshoot_deg")},
+        "fixation_curve": fixation_curve(np.concatenate(fix_h), np.concatenate(fix_inn), np.concatenate(fix_p2i)),
+        "velocity_profile_20deg": profile,
+        "reference_saccade": ({"seed": seed + episodes, **REFERENCE_SACCADE} if task == "saccade" else None),
+        "figures": [],
+        "per_episode": rows,
+    }
+    metrics = jsonable(metrics)
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        if figures:
+            metrics["figures"] = plot_metrics(metrics, out)
+        metrics["wall_s"] = time.perf_counter() - t0
+        tmp = out / "metrics.json.tmp"
+        tmp.write_text(json.dumps(metrics, indent=1, allow_nan=False))
+        tmp.replace(out / "metrics.json")
+    return metrics
+
+
+# ------------------------------------------------------------------------------ report and plots
+def fmt(x, digits: int = 3) -> str:
+    """A number with sensible rounding (about ``digits`` significant figures); None -> n/a."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "n/a"
+    x = float(x)
+    if x == 0:
+        return "0"
+    rounded = float(f"{x:.{digits}g}")  # so that 0.09999 counts as 0.100
+    decimals = max(0, digits - 1 - int(math.floor(math.log10(abs(rounded)))))
+    return f"{x:.{decimals}f}"
+
+
+def flatten_summary(summary: dict, prefix: str = "") -> list[tuple[str, dict]]:
+    """(dotted name, summary dict) for every summary metric, nested ones included."""
+    rows = []
+    for k, v in summary.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, dict) and "mean" in v and "n" in v:
+            rows.append((name, v))
+        elif isinstance(v, dict):
+            rows.extend(flatten_summary(v, name + "."))
+    return rows
+
+
+def format_table(metrics: dict) -> str:
+    """A short plain-text table of the summary (printed by ``oculomotor evaluate``)."""
+    rows = flatten_summary(metrics["summary"])
+    width = max(len(n) for n, _ in rows)
+    lines = [f"{metrics['policy']} on {metrics['env_id']}: {metrics['episodes']} episodes, seeds "
+             f"{metrics['seeds'][0]}-{metrics['seeds'][1]}, {metrics['wall_s']:.1f} s",
+             f"{'metric':{width}s} {'mean':>9s} {'median':>9s} {'95% interval':>21s} {'n':>5s}"]
+    for name, s in rows:
+        lo, hi = s["interval95"]
+        interval = "n/a" if lo is None else f"[{fmt(lo)}, {fmt(hi)}]"
+        lines.append(f"{name:{width}s} {fmt(s['mean']):>9s} {fmt(s['median']):>9s} {interval:>21s} {s['n']:5d}")
+    return "\n".join(lines)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, path: Path) -> str:
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    tmp.replace(path)
+    return path.name
+
+
+def _none_to_nan(values) -> np.ndarray:
+    return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+
+def plot_metrics(metrics: dict, out: Path) -> list[str]:
+    """main_sequence.png, innervation_vs_position.png, velocity_profile_20deg.png (those with data)."""
+    plt = _pyplot()
+    files = []
+    title = f"{metrics['policy']} ({metrics['env_id']})"
+    sac = metrics["saccades"]
+    if sac["amplitude_deg"]:
+        amp = _none_to_nan(sac["amplitude_deg"])
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
+        a1.plot(amp, _none_to_nan(sac["peak_velocity_deg_s"]), "o", color="k", ms=4)
+        a1.set(xlabel="amplitude (deg)", ylabel="peak velocity (deg/s)", title="peak velocity")
+        a2.plot(amp, _none_to_nan(sac["duration_ms"]), "o", color="k", ms=4)
+        a2.set(xlabel="amplitude (deg)", ylabel=f"duration at {SPEED_THRESHOLD_DEG_S:g} deg/s (ms)", title="duration")
+        fig.suptitle(f"Main sequence: {title}")
+        fig.tight_layout()
+        files.append(save_figure(fig, out / "main_sequence.png"))
+        plt.close(fig)
+    curve = metrics["fixation_curve"]
+    x = np.array([b["center_deg"] for b in curve])
+    if any(b["n"] for b in curve):
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
+        for m, color in (("LR", "tab:red"), ("MR", "tab:blue")):
+            for layer, ls in (("OL", "-"), ("GL", "--")):
+                y = _none_to_nan([b["innervation"][f"{m}_{layer}"] for b in curve])
+                a1.plot(x[np.isfinite(y)], y[np.isfinite(y)], ls, color=color, marker="o", ms=3, label=f"{m} {layer}")
+            y = _none_to_nan([b["ol_minus_gl"][m] for b in curve])
+            a2.plot(x[np.isfinite(y)], y[np.isfinite(y)], "-", color=color, marker="o", ms=3, label=m)
+        a1.set(xlabel="horizontal gaze (deg, + abduction)", ylabel="innervation", title="innervation at fixation")
+        a1.legend(fontsize=8)
+        a2.axhline(0.0, color="0.6", lw=0.8)
+        a2.set(xlabel="horizontal gaze (deg, + abduction)", ylabel="OL - GL innervation", title="OL minus GL")
+        a2.legend(fontsize=8)
+        fig.suptitle(f"Innervation vs position (fixation samples): {title}")
+        fig.tight_layout()
+        files.append(save_figure(fig, out / "innervation_vs_position.png"))
+        plt.close(fig)
+    prof = metrics["velocity_profile_20deg"]
+    if prof is not None:
+        fig, ax = plt.subplots(figsize=(5.5, 3.6))
+        ax.plot(prof["time_ms"], _none_to_nan(prof["speed_deg_s"]), color="k")
+        ax.axhline(SPEED_THRESHOLD_DEG_S, color="0.6", ls=":", lw=0.8)
+        ax.set(xlabel="time from target jump (ms)", ylabel="eye speed (deg/s)",
+               title=f"{fmt(prof['amplitude_deg'])} deg saccade ({prof['episode']}): {metrics['policy']}")
+        fig.tight_layout()
+        files.append(save_figure(fig, out / "velocity_profile_20deg.png"))
+        plt.close(fig)
+    return files

@@ -1,0 +1,292 @@
+"""``oculomotor bench``: how fast the plant, the env, the QP controller, the vector envs and PPO run.
+
+Everything is measured in one run on the same model, each figure the median of ``repeats``
+repeats, and every ratio from figures of this run (so a busy machine shifts the absolute numbers
+more than the ratios). Definitions (also in bench.json under ``definitions``):
+
+* ``raw_physics_steps_per_s``: ``mujoco.rollout`` of the plant with fixed innervations (no Python
+  per step), from a settled fixation, one thread.
+* ``env_steps_per_s``: ``gym.make("Oculomotor/Saccade-v0")`` stepped with pre-drawn uniform random
+  actions (resets included when episodes end), single environment.
+* ``raw_physics_env_actions_steps_per_s``: ``mujoco.rollout`` of exactly the physics the env runs
+  below (its episodes' start states and random actions, each held for the 10 substeps).
+* ``env_overhead_ratio``: env wall time / raw physics time for the same simulated time, i.e. over
+  the rollout of the same episodes; ``env_overhead_ratio_vs_fixed_innervation`` divides by the
+  fixed-innervation rate instead (cheaper physics: no random co-contraction).
+* ``qp_decisions_per_s``, ``qp_cost_ratio``: the QP controller as the env baseline uses it
+  (``QPPolicy`` defaults: 5 ms control interval, structured linearisation) deciding along a 20 deg
+  saccade; one decision (linearisation + solve) over the raw physics time of one control interval
+  (the env-actions rollout rate).
+  ``qp_secant`` gives the same for the secant linearisation of the paper reproduction.
+* ``vector_steps_per_s``: total env steps per second of the batched vector env with 64 envs on 1
+  and 2 threads, and of ``gym.make_vec(..., vectorization_mode="async")`` with 2 workers.
+* ``ppo_train_steps_per_s``: stable-baselines3 PPO (shipped config) learning on Saccade-v0.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+TARGETS = {
+    "env_overhead_ratio": ("<=", 1.5),
+    "qp_cost_ratio": ("<=", 2.0),
+    "vector_2_threads_over_1_thread": (">=", 1.7),
+    "vector_2_threads_over_single_env": (">=", 2.5),
+}
+
+
+def _median_rate(fn, repeats: int) -> float:
+    rates = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        n = fn()
+        rates.append(n / (time.perf_counter() - t))
+    return float(np.median(rates))
+
+
+def _cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _log(msg: str, quiet: bool) -> None:
+    if not quiet:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def run_bench(quick: bool = False, quiet: bool = False) -> dict:
+    import gymnasium as gym
+    import mujoco
+    from mujoco import rollout
+
+    import oculomotor_env  # noqa: F401  (registers the ids)
+    from agents import QPPolicy
+    from oculomotor_env.envs.start_states import settled_states
+
+    repeats = 3 if quick else 5
+    n_phys = 2_000 if quick else 20_000
+    n_env = 400 if quick else 3_000
+    n_qp = 40 if quick else 200
+    n_vec = 10 if quick else 60
+    n_ppo = 1_024 if quick else 8_192
+    results: dict = {}
+
+    # -- raw physics and the single env, on the same episodes ------------------------------
+    env = gym.make("Oculomotor/Saccade-v0")
+    plant = env.unwrapped.plant
+    m = plant.model
+    n_sub = env.unwrapped.n_substeps
+    ep_len = env.unwrapped.max_steps
+    n_episodes = max(1, n_env // ep_len)
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(0.0, 1.0, (n_episodes, ep_len, 8)).astype(np.float32)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    starts = np.empty((n_episodes, mujoco.mj_stateSize(m, spec)))
+    for e in range(n_episodes):
+        env.reset(seed=e)
+        mujoco.mj_getState(m, plant.data, starts[e], spec)
+    # the env's own physics: each episode's start state and action sequence (held for n_sub steps)
+    ctrl_env = np.zeros((n_episodes, ep_len * n_sub, m.nu))
+    ctrl_env[..., :8] = np.repeat(actions.astype(float), n_sub, axis=1)
+    # fixed innervations (the issue's definition), from a settled fixation
+    settled = settled_states(plant, [(0.0, 0.0)])[(0.0, 0.0)]
+    plant.set_state(settled)
+    x0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, plant.data, x0, spec)
+    ctrl_fixed = np.zeros((1, n_phys, m.nu))
+    ctrl_fixed[..., :8] = np.random.default_rng(0).uniform(0.0, 1.0, 8)
+    data = mujoco.MjData(m)
+
+    def physics_fixed():
+        rollout.rollout(m, data, x0[None], ctrl_fixed, nstep=n_phys)
+        return n_phys
+
+    def physics_env():
+        rollout.rollout(m, data, starts, ctrl_env, nstep=ep_len * n_sub)
+        return n_episodes * ep_len * n_sub
+
+    def env_run():
+        for e in range(n_episodes):
+            env.reset(seed=e)
+            for a in actions[e]:
+                env.step(a)
+        return n_episodes * ep_len
+
+    _log("raw physics (mujoco.rollout) and the single env ...", quiet)
+    physics_fixed(), physics_env(), env_run()  # warm-up
+    raw_fixed = _median_rate(physics_fixed, repeats)
+    raw_env = _median_rate(physics_env, repeats)
+    env_rate = _median_rate(env_run, repeats)
+    results["raw_physics_steps_per_s"] = raw_fixed
+    results["raw_physics_env_actions_steps_per_s"] = raw_env
+    results["env_steps_per_s"] = env_rate
+    # the same simulated time: the env's episodes against a rollout of exactly their physics
+    results["env_overhead_ratio"] = (1.0 / env_rate) / (n_sub / raw_env)
+    results["env_overhead_ratio_vs_fixed_innervation"] = (1.0 / env_rate) / (n_sub / raw_fixed)
+    raw = raw_env
+
+    # -- QP controller -------------------------------------------------------------------------
+    def qp_rate(**kwargs) -> tuple[float, float, int]:
+        e = gym.make("Oculomotor/Saccade-v0")
+        policy = QPPolicy(e, **kwargs)
+        ctl = policy.controller
+        times = []
+        for r in range(repeats):
+            e.reset(seed=0, options={"start_deg": [-10.0, 0.0], "target_deg": [10.0, 0.0]})
+            policy.predict(None)  # starts the saccade
+            n = 0
+            t_sum = 0.0
+            while n < n_qp:
+                t = time.perf_counter()
+                a = ctl.compute()
+                t_sum += time.perf_counter() - t
+                n += 1
+                _, _, term, trunc, _ = e.step(2.0 * a - 1.0 if e.unwrapped.action_mode == "symmetric" else a)
+                if term or trunc:
+                    e.reset(seed=r, options={"start_deg": [-10.0, 0.0], "target_deg": [10.0, 0.0]})
+                    policy.predict(None)
+            times.append(n / t_sum)
+        return float(np.median(times)), ctl.control_interval, ctl.n_interval
+
+    _log("QP controller ...", quiet)
+    qp_dps, qp_interval, qp_nsub = qp_rate()
+    results["qp_decisions_per_s"] = qp_dps
+    results["qp_cost_ratio"] = (1.0 / qp_dps) / (qp_nsub / raw)
+    sec_dps, _, sec_nsub = qp_rate(linearization="secant", horizon=0.010)
+    results["qp_secant"] = {"decisions_per_s": sec_dps, "cost_ratio": (1.0 / sec_dps) / (sec_nsub / raw),
+                            "horizon_s": 0.010}
+    results["qp_control_interval_s"] = qp_interval
+
+    # -- vector envs ---------------------------------------------------------------------------
+    vec = {}
+    for threads in (1, 2):
+        _log(f"batched vector env, 64 envs, {threads} thread(s) ...", quiet)
+        venv = gym.make_vec("Oculomotor/Saccade-v0", num_envs=64, vectorization_mode="vector_entry_point",
+                            num_threads=threads)
+        venv.reset(seed=0)
+        acts = np.random.default_rng(2).uniform(0.0, 1.0, (n_vec, 64, 8)).astype(np.float32)
+
+        def vrun(venv=venv, acts=acts):
+            for a in acts:
+                venv.step(a)
+            return acts.shape[0] * acts.shape[1]
+
+        vrun()
+        vec[f"batched_{threads}_thread" + ("s" if threads > 1 else "")] = _median_rate(vrun, repeats)
+        venv.close()
+    _log("async vector env, 2 workers ...", quiet)
+    aenv = gym.make_vec("oculomotor_env:Oculomotor/Saccade-v0", num_envs=2, vectorization_mode="async")
+    aenv.reset(seed=0)
+    aacts = np.random.default_rng(3).uniform(0.0, 1.0, (n_env // 2, 2, 8)).astype(np.float32)
+
+    def arun():
+        for a in aacts:
+            aenv.step(a)
+        return aacts.shape[0] * 2
+
+    arun()
+    vec["async_2_workers"] = _median_rate(arun, repeats)
+    aenv.close()
+    results["vector_steps_per_s"] = vec
+    results["vector_2_threads_over_1_thread"] = vec["batched_2_threads"] / vec["batched_1_thread"]
+    results["vector_2_threads_over_single_env"] = vec["batched_2_threads"] / env_rate
+
+    # -- PPO ---------------------------------------------------------------------------------
+    try:
+        import torch
+
+        from training.train import load_hyperparams, make_envs, split_hyperparams
+
+        _log("PPO training throughput ...", quiet)
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        torch.set_num_threads(1)
+        harness, algo_kwargs = split_hyperparams(load_hyperparams("ppo", "Oculomotor/Saccade-v0"))
+        n_envs = harness["n_envs"]
+        venv = make_envs("Oculomotor/Saccade-v0", harness["env_kwargs"], n_envs, seed=0)
+        venv = VecNormalize(venv, **(harness["normalize"] if isinstance(harness["normalize"], dict) else {}))
+        model = PPO(harness["policy"], venv, seed=0, verbose=0, **algo_kwargs)
+        steps = max(n_ppo, algo_kwargs.get("n_steps", 512) * n_envs)
+        t = time.perf_counter()
+        model.learn(steps)
+        results["ppo_train_steps_per_s"] = model.num_timesteps / (time.perf_counter() - t)
+        results["ppo_config"] = {"n_envs": n_envs, "vec": "auto (subprocesses when n_envs > 1)",
+                                 "timesteps": int(model.num_timesteps), "torch_threads": 1}
+        venv.close()
+        torch_version = torch.__version__
+    except ImportError as e:  # the train extra is not installed
+        results["ppo_train_steps_per_s"] = None
+        results["ppo_skipped"] = f"needs the train extra: {e}"
+        torch_version = None
+
+    env.close()
+    results["targets"] = {k: {"target": f"{op} {v}", "value": results[k],
+                              "met": bool(results[k] <= v if op == "<=" else results[k] >= v)}
+                          for k, (op, v) in TARGETS.items()}
+    results["machine"] = {
+        "cpu": _cpu_name(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
+        "mujoco": mujoco.__version__, "numpy": np.__version__, "torch": torch_version,
+        "gymnasium": gym.__version__, "platform": platform.platform(),
+    }
+    results["settings"] = {"quick": quick, "repeats": repeats, "raw_steps": n_phys, "env_steps": n_env,
+                           "qp_decisions": n_qp, "vector_batches": n_vec, "ppo_steps": n_ppo}
+    results["definitions"] = __doc__.split("\n\n", 1)[1].strip()
+    results["created"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    return results
+
+
+def format_table(r: dict) -> str:
+    v = r["vector_steps_per_s"]
+    ppo = r.get("ppo_train_steps_per_s")
+    rows = [
+        ("raw physics, fixed innervation (rollout)", f"{r['raw_physics_steps_per_s']:,.0f} steps/s", ""),
+        ("Saccade-v0, single env", f"{r['env_steps_per_s']:,.0f} steps/s", ""),
+        ("raw physics, the env's episodes (rollout)", f"{r['raw_physics_env_actions_steps_per_s']:,.0f} steps/s", ""),
+        ("env overhead ratio (same episodes)", f"{r['env_overhead_ratio']:.2f}", "<= 1.5"),
+        ("env overhead ratio (vs fixed innervation)", f"{r['env_overhead_ratio_vs_fixed_innervation']:.2f}", ""),
+        ("QP decisions (structured, 5 ms)", f"{r['qp_decisions_per_s']:,.0f} /s", ""),
+        ("QP cost ratio", f"{r['qp_cost_ratio']:.2f}", "<= 2.0"),
+        ("QP cost ratio, secant (10 ms horizon)", f"{r['qp_secant']['cost_ratio']:.2f}", ""),
+        ("batched vector env, 64 envs, 1 thread", f"{v['batched_1_thread']:,.0f} steps/s", ""),
+        ("batched vector env, 64 envs, 2 threads", f"{v['batched_2_threads']:,.0f} steps/s", ""),
+        ("  2 threads / 1 thread", f"{r['vector_2_threads_over_1_thread']:.2f}", ">= 1.7"),
+        ("  2 threads / single env", f"{r['vector_2_threads_over_single_env']:.2f}", ">= 2.5"),
+        ("async vector env, 2 workers", f"{v['async_2_workers']:,.0f} steps/s", ""),
+        ("PPO training (shipped config)", "n/a" if ppo is None else f"{ppo:,.0f} steps/s", ""),
+    ]
+    lines = ["| measure | value | target |", "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    mach = r["machine"]
+    lines.append("")
+    lines.append(f"Machine: {mach['cpu']} ({mach['cpu_count']} cores), Python {mach['python']}, MuJoCo {mach['mujoco']}, "
+                 f"numpy {mach['numpy']}, torch {mach['torch']}; {'quick' if r['settings']['quick'] else 'full'} run, "
+                 f"median of {r['settings']['repeats']}.")
+    return "\n".join(lines)
+
+
+def main(out: str | Path | None = None, quick: bool = False, quiet: bool = False) -> dict:
+    results = run_bench(quick=quick, quiet=quiet)
+    table = format_table(results)
+    print(table)
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        tmp = out / "bench.json.tmp"
+        tmp.write_text(json.dumps(results, indent=1))
+        tmp.replace(out / "bench.json")
+        (out / "bench.md").write_text(table + "\n")
+        print(f"wrote {out / 'bench.json'}")
+    return results

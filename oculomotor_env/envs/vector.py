@@ -1,0 +1,477 @@
+"""A native batched vector environment: N plants stepped together, on one or several threads.
+
+``gym.make_vec("Oculomotor/Saccade-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+(or Fixation) returns an :class:`OculomotorVectorEnv`. It holds N single environments (their
+plants, random generators and task logic: starts, targets, success) but steps them as a batch:
+
+* the physics of all N plants runs in a pool of ``num_threads`` threads (MuJoCo releases the GIL
+  inside ``mj_step``), each thread a contiguous chunk of the batch;
+* the observation's linear entries, the scaling and the clipping are computed once for the
+  whole batch; the few nonlinear scalars and the reward use the very functions of the single
+  env (:func:`~oculomotor_env.envs.base.nonlinear_entries`, ...), so for the same seeds and
+  actions the observations, rewards, terminations and truncations are *exactly* those of N
+  single environments (tests/test_vector.py checks this against ``SyncVectorEnv``).
+
+Autoreset follows Gymnasium: ``autoreset_mode="next_step"`` (the default: the step after an
+episode ends resets that sub-environment, ignores its action and returns reward 0) or
+``"same_step"`` (reset at once; the final observation and info are in ``infos["final_obs"]``
+and ``infos["final_info"]``). Reset seeds: an int ``s`` seeds sub-environment i with ``s + i``
+(as ``SyncVectorEnv``). Only ``observation_mode="flat"``; no rendering (render one single env).
+
+:class:`SB3VecEnv` adapts it to stable-baselines3's ``VecEnv`` (``terminal_observation``,
+``TimeLimit.truncated``, ``reset_infos``), which ``oculomotor train --vec batched`` uses.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from oculomotor_env.envs.base import (
+    _O_ACT,
+    _O_GAZE,
+    _O_PULLEY,
+    OBS_BOUND,
+    REWARD_TERMS,
+    gaze_error_deg,
+    nonlinear_entries,
+    reward_terms,
+    sum_terms,
+)
+from oculomotor_env.units import GF
+
+_INV_GF = 1.0 / GF
+_R2D = 180.0 / math.pi
+_MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
+# step-info keys of the single env that the batched env fills (arrays over the batch)
+_SCALAR_INFO = REWARD_TERMS + ("gaze_error_deg", "eye_speed_deg_s", "torsion_deg", "time_s")
+
+
+class OculomotorVectorEnv(gym.vector.VectorEnv):
+    """N oculomotor environments stepped as one batch (see the module docstring).
+
+    Arguments: ``num_envs`` (>= 1); ``num_threads`` (physics threads, default
+    ``min(num_envs, os.cpu_count())``; 1 = no pool); ``autoreset_mode`` ("next_step" or
+    "same_step"); ``max_episode_steps`` (an extra time limit, as the registered one; None:
+    the env's own episode length); every other keyword goes to each single environment.
+    """
+
+    env_class: type = None  # set by the task subclasses below
+
+    def __init__(self, num_envs: int = 1, *, num_threads: int | None = None, autoreset_mode: str = "next_step",
+                 max_episode_steps: int | None = None, **env_kwargs: Any):
+        if not (isinstance(num_envs, (int, np.integer)) and 1 <= num_envs <= 4096):
+            raise ValueError(f"num_envs = {num_envs!r} is outside [1, 4096]")
+        if num_threads is None:
+            num_threads = min(int(num_envs), os.cpu_count() or 1)
+        if not (isinstance(num_threads, (int, np.integer)) and 1 <= num_threads <= 256):
+            raise ValueError(f"num_threads = {num_threads!r} is outside [1, 256]")
+        mode = autoreset_mode.value if isinstance(autoreset_mode, AutoresetMode) else autoreset_mode
+        if mode not in _MODES:
+            raise ValueError(f"autoreset_mode = {autoreset_mode!r}; allowed: {sorted(_MODES)}")
+        if env_kwargs.get("observation_mode", "flat") != "flat":
+            raise ValueError("the batched vector env supports observation_mode='flat' only")
+        if env_kwargs.get("render_mode") is not None:
+            raise ValueError("the batched vector env does not render; render a single env instead")
+        if max_episode_steps is not None and not (isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1):
+            raise ValueError(f"max_episode_steps = {max_episode_steps!r} must be a positive integer or None")
+        env_kwargs.pop("render_mode", None)
+        self.num_envs = int(num_envs)
+        self.num_threads = min(int(num_threads), self.num_envs)
+        self.autoreset_mode = _MODES[mode]
+        self.metadata = {"autoreset_mode": self.autoreset_mode}
+        self.render_mode = None
+        self.envs = [self.env_class(**env_kwargs) for _ in range(self.num_envs)]
+        e0 = self.envs[0]
+        self.max_episode_steps = int(max_episode_steps) if max_episode_steps is not None else None
+        self.single_observation_space = e0.observation_space
+        self.single_action_space = e0.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._np_random = None
+
+        # the shared gather (identical for every sub-env: same model) and per-env cat rows
+        self._cat = np.zeros((self.num_envs, sum(v.size for v in e0._views)))
+        self._views = [e._views for e in self.envs]
+        self._symmetric = e0._symmetric
+        self._n_substeps = e0.n_substeps
+        self._has_act = e0._has_act
+        pl = e0.plant
+        self._k2, self._slack = pl._passive_k2_gf, pl._passive_slack
+        self._pulley_weight = e0.weights["pulley"]
+        self._pulley_ref = e0._pulley_ref
+        self._pool = ThreadPoolExecutor(self.num_threads, thread_name_prefix="oculomotor") if self.num_threads > 1 else None
+        self._diverged = np.zeros(self.num_envs, dtype=bool)
+        self._needs_reset = np.zeros(self.num_envs, dtype=bool)
+        self._episode_steps = np.zeros(self.num_envs, dtype=int)
+        self._obs = np.zeros((self.num_envs, e0.observation_space.shape[0]), dtype=np.float32)
+        self._ctrl_views = [e.plant.data.ctrl for e in self.envs]
+        self._models = [e.plant.model for e in self.envs]
+        self._datas = [e.plant.data for e in self.envs]
+        self._warnings0 = np.zeros(self.num_envs)
+        self._steps = np.zeros(self.num_envs, dtype=int)
+        self._max_steps = np.array([e.max_steps for e in self.envs])
+        self._targets = np.zeros((self.num_envs, 2))
+        self._target_dirs = np.zeros((self.num_envs, 3))
+        self._a = np.zeros((self.num_envs, 8))
+        self._stepping = np.ones(self.num_envs, dtype=bool)
+
+    # ------------------------------------------------------------------ physics on threads
+    def _physics(self, start: int, stride: int) -> None:
+        # MuJoCo calls straight on MjData (the split stepping of Plant.step, bit-identical to it);
+        # the divergence check is done for the whole batch afterwards from the warning counters
+        n, a, stepping, cat, views = self._n_substeps, self._a, self._stepping, self._cat, self._views
+        step1, step2, step, actuation, concatenate = (mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_step,
+                                                      mujoco.mj_fwdActuation, np.concatenate)
+        for i in range(start, self.num_envs, stride):  # interleaved: balances costly and cheap envs
+            if stepping[i]:
+                m, d = self._models[i], self._datas[i]
+                self._ctrl_views[i][:8] = a[i]
+                step2(m, d)
+                if n > 1:
+                    step(m, d, n - 1)
+                step1(m, d)
+                actuation(m, d)  # the info's active tension at the new state
+                concatenate(views[i], out=cat[i])
+
+    def _run_physics(self) -> None:
+        if self._pool is None:
+            self._physics(0, 1)
+        else:
+            T = self.num_threads
+            for f in [self._pool.submit(self._physics, k, T) for k in range(T)]:
+                f.result()
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed: int | list | None = None, options: dict | None = None):
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        mask = np.ones(self.num_envs, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+        if mask.shape != (self.num_envs,):
+            raise ValueError(f"reset_mask must have shape ({self.num_envs},), got {mask.shape}")
+        if seed is None or isinstance(seed, (int, np.integer)):
+            seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"{len(seeds)} seeds given for {self.num_envs} environments")
+        infos: dict = {}
+        for i in np.flatnonzero(mask):
+            obs, info = self.envs[i].reset(seed=seeds[i], options=options or None)
+            self._obs[i] = obs
+            self._after_reset(i)
+            self._needs_reset[i] = False
+            infos = self._add_info(infos, info, i)
+        return self._obs.copy(), infos
+
+    def _after_reset(self, i: int) -> None:
+        env = self.envs[i]
+        self._episode_steps[i] = 0
+        self._steps[i] = env._steps
+        self._targets[i] = env._target_list
+        self._warnings0[i] = env.plant._warnings_at_reset
+        np.concatenate(self._views[i], out=self._cat[i])
+        self._target_dirs[i] = env._target_dir_list
+
+    def step(self, actions):
+        N = self.num_envs
+        a = np.array(actions, dtype=float)
+        if a.shape != (N, 8):
+            raise ValueError(f"actions must have shape ({N}, 8), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            bad = sorted({int(i) for i in np.argwhere(~np.isfinite(a))[:, 0]})
+            raise ValueError(f"actions contain NaN or inf for sub-environment(s) {bad}")
+        if self._symmetric:  # the same operations, in the same order, as the single env
+            a += 1.0
+            a *= 0.5
+        np.maximum(a, 0.0, out=a)
+        np.minimum(a, 1.0, out=a)
+
+        resetting = self._needs_reset.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.zeros(N, bool)
+        stepping = ~resetting
+        self._a, self._stepping = a, stepping
+        self._run_physics()
+        e0 = self.envs[0]
+        warnings = self._cat[:, e0._cat_warning].sum(axis=1)
+        diverged = stepping & (warnings != self._warnings0)
+        for i in np.flatnonzero(diverged):
+            self.envs[i].plant.diverged = True
+        self._diverged = diverged
+        live = stepping & ~diverged
+
+        # The batch computes, entry by entry, the same floating-point operations in the same order
+        # as OculomotorEnv._observe / _reward_terms (plain Python there, numpy here); only the
+        # transcendental functions are called per env (math.atan2 etc.), so results are identical.
+        cat = self._cat
+        o = cat[:, e0._gather]
+        o *= e0._gain
+        o += e0._bias
+        r = cat[:, e0._cat_R : e0._cat_R + 9]
+        w = cat[:, e0._cat_w : e0._cat_w + 3]
+        qw, qx = o[:, 0], o[:, 1]
+        sign = np.where(qw >= 0, 1.0, -1.0)
+        gx, gy, gz = r[:, 0], r[:, 3], r[:, 6]
+        gzc = np.minimum(np.maximum(gz, -1.0), 1.0)
+        tgt = self._targets
+        tdir = self._target_dirs
+        dot = gx * tdir[:, 0] + gy * tdir[:, 1] + gz * tdir[:, 2]
+        dot = np.minimum(np.maximum(dot, -1.0), 1.0)
+        a1, a2, a3, a4 = [], [], [], []
+        atan2, asin, acos = math.atan2, math.asin, math.acos
+        for y1, x1, y2, x2, z, c in zip((sign * qx).tolist(), (sign * qw).tolist(), gy.tolist(), gx.tolist(),
+                                        gzc.tolist(), dot.tolist()):
+            a1.append(atan2(y1, x1))
+            a2.append(atan2(y2, x2))
+            a3.append(asin(z))
+            a4.append(acos(c))
+        torsion = 2.0 * np.array(a1) * _R2D
+        h = -np.array(a2) * _R2D
+        v = np.array(a3) * _R2D
+        err = np.array(a4) * _R2D
+        wx, wy, wz = w[:, 0], w[:, 1], w[:, 2]
+        o[:, 4] = (r[:, 0] * wx + r[:, 1] * wy + r[:, 2] * wz) * _R2D
+        o[:, 5] = (r[:, 3] * wx + r[:, 4] * wy + r[:, 5] * wz) * _R2D
+        o[:, 6] = (r[:, 6] * wx + r[:, 7] * wy + r[:, 8] * wz) * _R2D
+        o[:, 7], o[:, 8] = h, v
+        o[:, 9], o[:, 10] = tgt[:, 0], tgt[:, 1]
+        o[:, 11], o[:, 12] = tgt[:, 0] - h, tgt[:, 1] - v
+        o[:, 13] = torsion
+        if not self._has_act:
+            o[:, _O_ACT] = a
+        steps = self._steps + stepping
+        o[:, 44] = steps / self._max_steps
+        speed = np.sqrt(wx * wx + wy * wy + wz * wz) * _R2D
+        x = cat[:, e0._cat_p2i]
+        p2i = np.empty((N, 2))
+        for k, (lo, hi) in enumerate(((0, 6), (3, 9))):
+            dx, dy, dz = x[:, lo] - x[:, hi], x[:, lo + 1] - x[:, hi + 1], x[:, lo + 2] - x[:, hi + 2]
+            p2i[:, k] = np.sqrt(dx * dx + dy * dy + dz * dz) * 1e3
+        wt = e0.weights
+        eff = np.zeros(N)
+        for k in range(8):
+            eff += a[:, k] * a[:, k]
+        pulley = np.zeros(N)
+        if wt["pulley"]:
+            dp = p2i - e0._pulley_ref
+            pulley = dp[:, 0] * dp[:, 0] + dp[:, 1] * dp[:, 1]
+        terms = np.empty((N, len(REWARD_TERMS)))
+        terms[:, 0] = -wt["gaze"] * err
+        terms[:, 1] = -wt["effort"] * eff
+        terms[:, 2] = np.where(err <= e0.hold_radius_deg, -wt["hold_velocity"] * speed, 0.0)
+        terms[:, 3] = -wt["torsion"] * np.abs(torsion)
+        terms[:, 4] = -wt["pulley"] * pulley
+        terms[:, 5] = 0.0
+        time_s = steps * e0.control_interval
+
+        # diverged sub-envs: the single env's rule (last good observation, divergence penalty)
+        for i in np.flatnonzero(diverged):
+            o[i] = self.envs[i]._obs
+            terms[i] = 0.0
+            terms[i, 5] = -wt["divergence"]
+            err[i] = speed[i] = torsion[i] = math.nan
+        rewards = terms[:, 0] + terms[:, 1] + terms[:, 2] + terms[:, 3] + terms[:, 4] + terms[:, 5]
+        rewards[resetting] = 0.0
+        terminated = diverged.copy()
+        truncated = live & (steps >= self._max_steps)
+        if self.max_episode_steps is not None:
+            truncated |= stepping & (self._episode_steps + stepping >= self.max_episode_steps)
+        sc = o * e0._inv_scales
+        np.maximum(sc, -OBS_BOUND, out=sc)
+        np.minimum(sc, OBS_BOUND, out=sc)
+        obs = sc.astype(np.float32)
+
+        # keep each single env's own state in step (task logic, a later single-env use)
+        task_infos: list = [None] * N
+        err_l, speed_l = err.tolist(), speed.tolist()
+        for i in np.flatnonzero(stepping).tolist():
+            env = self.envs[i]
+            env._steps += 1
+            if diverged[i]:
+                obs[i] = env._last_obs
+            else:
+                env._obs, env._last_obs = o[i], obs[i]
+            task_infos[i] = env._task_info(err_l[i], speed_l[i])
+        self._steps = steps
+        self._episode_steps += stepping
+
+        # step infos, batched (Gymnasium's vector info format: arrays plus "_key" masks)
+        length = cat[:, e0._cat_len]
+        tension = self._k2 * (length - self._slack) * (length - self._slack) * (length > self._slack) - cat[:, e0._cat_force] * _INV_GF
+        infos = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
+        infos.update(
+            gaze_error_deg=err, eye_speed_deg_s=speed, torsion_deg=torsion,
+            gaze_deg=o[:, _O_GAZE], target_deg=tgt.copy(),
+            innervation=a, activation=o[:, _O_ACT], tension_g=tension,
+            pulley_shift_mm=o[:, _O_PULLEY].reshape(N, 2, 3), pulley_to_insertion_mm=p2i,
+            time_s=time_s, diverged=diverged,
+        )
+        first = next((ti for ti in task_infos if ti is not None), {})
+        for k in first:
+            infos[k] = np.array([ti[k] if ti is not None else _blank(first[k]) for ti in task_infos])
+        for k in list(infos):
+            infos["_" + k] = stepping
+
+        done = terminated | truncated
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            for i in np.flatnonzero(resetting):
+                r_obs, r_info = self.envs[i].reset()
+                obs[i] = r_obs
+                self._after_reset(i)
+                infos = self._add_info(infos, r_info, i)
+            self._needs_reset = done.copy()
+        elif done.any():  # same step: reset now, keep what ended in final_obs / final_info
+            final_obs = np.empty(N, dtype=object)
+            final_info = {k: v.copy() for k, v in infos.items()}
+            for i in np.flatnonzero(done):
+                final_obs[i] = obs[i].copy()
+                r_obs, r_info = self.envs[i].reset()
+                obs[i] = r_obs
+                self._after_reset(i)
+            infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
+            infos["final_info"], infos["_final_info"] = final_info, done.copy()
+        self._obs = obs
+        return obs.copy(), rewards, terminated, truncated, infos
+
+    def _add_info(self, infos: dict, info: dict, i: int) -> dict:
+        """Gymnasium's vector-info merge of one sub-env's info dict into row ``i``."""
+        N = self.num_envs
+        for k, v in info.items():
+            if k not in infos:
+                arr = np.asarray(v)
+                numeric = arr.dtype.kind in "biuf"
+                infos[k] = np.zeros((N,) + arr.shape, dtype=arr.dtype) if numeric else np.full(N, None, dtype=object)
+                infos["_" + k] = np.zeros(N, dtype=bool)
+            try:
+                infos[k][i] = v
+            except (ValueError, TypeError):  # shape or type differs: an object array holds anything
+                obj = np.empty(N, dtype=object)
+                obj[:] = list(infos[k])
+                obj[i] = v
+                infos[k] = obj
+            infos["_" + k][i] = True
+        return infos
+
+    def close_extras(self, **kwargs) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        for e in self.envs:
+            e.close()
+
+    def call(self, name: str, *args, **kwargs) -> tuple:
+        out = []
+        for e in self.envs:
+            attr = getattr(e, name)
+            out.append(attr(*args, **kwargs) if callable(attr) else attr)
+        return tuple(out)
+
+    def get_attr(self, name: str) -> tuple:
+        return tuple(getattr(e, name) for e in self.envs)
+
+    def set_attr(self, name: str, values) -> None:
+        if not isinstance(values, (list, tuple)):
+            values = [values] * self.num_envs
+        if len(values) != self.num_envs:
+            raise ValueError(f"{len(values)} values given for {self.num_envs} environments")
+        for e, v in zip(self.envs, values):
+            setattr(e, name, v)
+
+
+def _blank(example):
+    """A neutral value of the type of ``example`` (for rows that did not step)."""
+    return np.zeros_like(example) if isinstance(example, np.ndarray) else type(example)()
+
+
+class SaccadeVectorEnv(OculomotorVectorEnv):
+    """Batched :class:`~oculomotor_env.envs.SaccadeEnv` (``Oculomotor/Saccade-v0``)."""
+
+
+class FixationVectorEnv(OculomotorVectorEnv):
+    """Batched :class:`~oculomotor_env.envs.FixationEnv` (``Oculomotor/Fixation-v0``)."""
+
+
+def _bind() -> None:
+    from oculomotor_env.envs.fixation import FixationEnv
+    from oculomotor_env.envs.saccade import SaccadeEnv
+
+    SaccadeVectorEnv.env_class = SaccadeEnv
+    FixationVectorEnv.env_class = FixationEnv
+
+
+_bind()
+
+
+def SB3VecEnv(venv: OculomotorVectorEnv):
+    """Wrap a batched env as a stable-baselines3 ``VecEnv`` (needs the ``train`` extra).
+
+    SB3 resets a finished sub-environment in the same step and expects the last observation in
+    ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]`` for time-outs;
+    the adapter switches the batched env to ``autoreset_mode="same_step"`` and fills these.
+    Each info dict carries ``is_success``, ``gaze_error_deg`` and the reward terms.
+    """
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+    class _Adapter(VecEnv):
+        def __init__(self, venv: OculomotorVectorEnv):
+            venv.autoreset_mode = AutoresetMode.SAME_STEP
+            venv.metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
+            self.venv = venv
+            super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+            self._seeds: list | None = None
+            self._actions = None
+
+        def reset(self):
+            seeds = self._seeds
+            self._seeds = None
+            obs, infos = self.venv.reset(seed=seeds)
+            self.reset_infos = [{"is_success": bool(infos["is_success"][i])} if "is_success" in infos else {}
+                                for i in range(self.num_envs)]
+            return obs
+
+        def step_async(self, actions):
+            self._actions = actions
+
+        def step_wait(self):
+            obs, rew, term, trunc, infos = self.venv.step(self._actions)
+            done = term | trunc
+            keys = [k for k in ("is_success", "gaze_error_deg") + REWARD_TERMS if k in infos]
+            source = infos.get("final_info", infos) if done.any() else infos
+            cols = {k: (infos[k], source[k]) for k in keys}
+            out = []
+            for i in range(self.num_envs):
+                info = {k: (final[i] if done[i] else now[i]).item() for k, (now, final) in cols.items()}
+                if done[i]:
+                    info["terminal_observation"] = infos["final_obs"][i]
+                    info["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+                out.append(info)
+            return obs, rew.astype(np.float32), done, out
+
+        def seed(self, seed: int | None = None):
+            self._seeds = None if seed is None else [int(seed) + i for i in range(self.num_envs)]
+            return self._seeds or [None] * self.num_envs
+
+        def close(self):
+            self.venv.close()
+
+        def get_attr(self, attr_name, indices=None):
+            return [getattr(self.venv.envs[i], attr_name) for i in self._get_indices(indices)]
+
+        def set_attr(self, attr_name, value, indices=None):
+            for i in self._get_indices(indices):
+                setattr(self.venv.envs[i], attr_name, value)
+
+        def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+            return [getattr(self.venv.envs[i], method_name)(*method_args, **method_kwargs) for i in self._get_indices(indices)]
+
+        def env_is_wrapped(self, wrapper_class, indices=None):
+            return [False for _ in self._get_indices(indices)]
+
+    return _Adapter(venv)
