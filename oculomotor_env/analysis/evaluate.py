@@ -516,7 +516,7 @@ def fmt(x, digits: int = 3) -> str:
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "n/a"
     x = float(x)
-    if x == 0:
+    if abs(x) < 1e-6:  # round-off of a value that is zero (e.g. an innervation at its bound)
         return "0"
     rounded = float(f"{x:.{digits}g}")  # so that 0.09999 counts as 0.100
     decimals = max(0, digits - 1 - int(math.floor(math.log10(abs(rounded)))))

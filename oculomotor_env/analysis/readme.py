@@ -36,7 +36,25 @@ def blocks(results: dict | None = None) -> dict[str, str]:
         checks = results["checks"]
         out["fails"] = f"{sum(1 for c in checks if c['pass'])} of {len(checks)}"
     out["pretrained"] = pretrained_table()
+    for task in ("saccade", "fixation"):
+        out[f"benchmark_{task}"] = _table_lines(BENCHMARK / f"comparison_{task}" / "comparison.md")
+    out["bench"] = _table_lines(BENCHMARK / "bench" / "bench.md", keep_text=True)
     return out
+
+
+BENCHMARK = ROOT / "docs" / "benchmark"
+
+
+def _table_lines(path: Path, keep_text: bool = False) -> str:
+    """The markdown table of a generated file (and, with ``keep_text``, the lines after it)."""
+    if not path.exists():
+        return f"(missing: {path.relative_to(ROOT)})"
+    lines = path.read_text().splitlines()
+    table = [ln for ln in lines if ln.startswith("|")]
+    if keep_text:
+        after = lines[lines.index(table[-1]) + 1:]
+        table += [ln for ln in after if ln.strip()]
+    return "\n".join(table)
 
 
 def pretrained_table() -> str:
