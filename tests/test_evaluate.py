@@ -281,3 +281,23 @@ def test_cli_evaluate_and_compare(evaluations, tmp_path, capsys):
     assert "metrics.json does not exist" in capsys.readouterr().err
     assert main(["compare", str(out), "--labels", "a", "b", "--out", str(tmp_path / "c")]) == 2
     assert "2 labels for 1" in capsys.readouterr().err
+
+
+def test_innervation_is_classified_by_the_state_it_was_decided_in():
+    """Step k's innervation belongs to the phase of sample k - 1 (the state the policy saw)."""
+    from oculomotor_env.analysis.evaluate import episode_metrics
+
+    t = np.arange(8) * 5.0
+    speed = np.array([0.0, 0.0, 50.0, 80.0, 30.0, 5.0, 1.0, 0.0])  # onset 2->, offset between 4 and 5
+    inn = np.zeros((8, 8))
+    # LR_OL - LR_GL per step: steps 2, 3, 4, 5 were decided fast (samples 1..4 speeds: 0, 50, 80, 30)
+    inn[:, 1] = [0, 0.9, 0.2, 0.2, 0.2, 0.3, 0.5, 0.5]
+    traj = {"seed": 0, "time_ms": t, "gaze_deg": np.zeros((8, 2)), "error_deg": np.zeros(8), "speed_deg_s": speed,
+            "torsion_deg": np.zeros(8), "innervation": inn, "pulley_to_insertion_mm": np.zeros((8, 2)),
+            "start_deg": np.zeros(2), "target_deg": np.array([20.0, 0.0]), "amplitude_deg": 20.0,
+            "success": True, "diverged": False}
+    row, fix = episode_metrics(traj, "saccade")
+    # main course: steps 3, 4, 5 (decided at 50, 80, 30 deg/s); fixation: steps 6, 7 (decided after the offset)
+    assert row["ol_minus_gl"]["LR"]["saccade"] == pytest.approx((0.2 + 0.2 + 0.3) / 3)
+    assert list(np.flatnonzero(fix)) == [6, 7]
+    assert row["ol_minus_gl"]["LR"]["fixation"] == pytest.approx(0.5)

@@ -19,9 +19,12 @@ Conventions (all in the metric functions below, which are pure functions of arra
   onset where the eye speed first reaches the threshold, offset where it falls back below it
   after the peak, both interpolated linearly between samples; duration = offset - onset (null if
   the speed never exceeds the threshold or never falls back below it before the episode ends).
-* Main course: step samples with speed >= 20 deg/s between onset and offset. Fixation samples:
-  every step of the fixation task; for the saccade task the steps slower than 20 deg/s after the
-  offset (every slow step if no saccade was made at all; none if the saccade never ended).
+* Main course and fixation classify each step's innervation by the state the policy decided it
+  in (the sample before the step: that is what a controller sees; the QP switches its OL > GL
+  constraint on the same speed). Main course: steps decided at >= 20 deg/s between onset and
+  offset. Fixation: every step of the fixation task; for the saccade task the steps decided
+  below 20 deg/s after the offset (every slow step if no saccade was made at all; none if the
+  saccade never ended).
 * Time to target: the first time the gaze error falls below the env's success radius (0.5 deg)
   and stays below it to the end of the episode (interpolated; null if it never does).
 * Overshoot: the largest excursion of the gaze beyond the target, projected on the unit vector
@@ -284,9 +287,12 @@ def episode_metrics(traj: dict, task: str, radius_deg: float = 0.5,
     """Per-episode metrics of a :func:`run_trajectory` result, and the fixation-sample mask."""
     t, v, inn = traj["time_ms"], traj["speed_deg_s"], traj["innervation"]
     step = np.arange(len(t)) >= 1
+    # step k's innervation was decided at sample k - 1 (speed and time of the decision)
+    v_dec = np.concatenate([[np.nan], np.asarray(v, dtype=float)[:-1]])
+    t_dec = np.concatenate([[-np.inf], np.asarray(t, dtype=float)[:-1]])
     with np.errstate(invalid="ignore"):
-        slow = v < threshold
-        fast = v >= threshold
+        slow = v_dec < threshold
+        fast = v_dec >= threshold
     row = {
         "seed": traj["seed"],
         "start_deg": traj["start_deg"].tolist(), "target_deg": traj["target_deg"].tolist(),
@@ -299,13 +305,14 @@ def episode_metrics(traj: dict, task: str, radius_deg: float = 0.5,
     }
     if task == "saccade":
         onset, offset = saccade_timing(t, v, threshold)
-        main = step & fast & (t >= (onset if onset is not None else np.inf)) & (t <= (offset if offset is not None else np.inf))
+        main = (step & fast & (t_dec >= (onset if onset is not None else np.inf))
+                & (t_dec <= (offset if offset is not None else np.inf)))
         if onset is None:
             fix = step & slow
         elif offset is None:
             fix = np.zeros_like(step)
         else:
-            fix = step & slow & (t > offset)
+            fix = step & slow & (t_dec > offset)
         row.update({
             "amplitude_deg": traj["amplitude_deg"],
             "peak_velocity_deg_s": peak_velocity(v),

@@ -356,15 +356,18 @@ class OculomotorEnv(gym.Env):
         a handful of scalars done in Python.
         """
         pl, m, d = self.plant, self.plant.model, self.plant.data
+        used_sites = np.concatenate([pl._pulley_site, pl._insertion_site[:2]])
+        s0, s1 = int(used_sites.min()), int(used_sites.max()) + 1  # only the sites the env reads
         sources = {"qpos": d.qpos, "qvel": d.qvel, "act": d.act, "ten_length": d.ten_length,
-                   "ten_velocity": d.ten_velocity, "site_xpos": d.site_xpos.reshape(-1),
+                   "ten_velocity": d.ten_velocity, "site_xpos": d.site_xpos[s0:s1].reshape(-1),
                    "xmat": d.xmat[pl._globe_body], "actuator_force": d.actuator_force[:8],
                    "warning": pl._warn_numbers[pl._warn_ids]}  # instability counters (the batched env's check)
         offset, starts = 0, {}
         for name, arr in sources.items():
             starts[name] = offset
             offset += arr.size
-        self._views = tuple(sources.values())
+        self._views = tuple(sources.values())  # the batched env gathers all of them
+        self._views_single = self._views[:-1]  # the single env does not need the warning counters
         idx, gain, bias = np.zeros(OBS_SIZE, dtype=int), np.zeros(OBS_SIZE), np.zeros(OBS_SIZE)
 
         def put(sl, src, ids, g=1.0, b=0.0):
@@ -378,29 +381,31 @@ class OculomotorEnv(gym.Env):
         strands = np.asarray(pl._strand_tendon)
         put(_O_LEN, "ten_length", strands, 1.0 / pl._lopt, -(pl._lts + pl._lopt) / pl._lopt)
         put(_O_VEL, "ten_velocity", strands, 1e3)
-        sites = (3 * np.asarray(pl._pulley_site)[:, None] + np.arange(3)).ravel()
+        sites = (3 * (np.asarray(pl._pulley_site)[:, None] - s0) + np.arange(3)).ravel()
         put(_O_PULLEY, "site_xpos", sites, 1e3, -pl._pulley_rest_mm.ravel())
         self._gather, self._gain, self._bias = idx, gain, bias
         self._cat_R = starts["xmat"]
         self._cat_w = starts["qvel"] + pl._ball_dof
+        self._cat_q = starts["qpos"] + pl._ball_qpos
         # for the batched env: strand lengths, active forces and the pulley/insertion sites in ``cat``
         self._cat_len = starts["ten_length"] + strands
         self._cat_force = slice(starts["actuator_force"], starts["actuator_force"] + 8)
         self._cat_warning = slice(starts["warning"], starts["warning"] + sources["warning"].size)
-        self._cat_p2i = starts["site_xpos"] + (3 * self._ix_p2i[:, None] + np.arange(3)).ravel()
+        self._cat_p2i = starts["site_xpos"] + (3 * (self._ix_p2i[:, None] - s0) + np.arange(3)).ravel()
 
     def _observe(self):
         """Fill the observation (user units in ``_obs``, scaled and clipped in the return value);
         also caches gaze direction, speed and torsion for the reward."""
         self.plant.refresh_actuation()  # fresh active forces for the info's tension
-        cat = np.concatenate(self._views)
+        cat = np.concatenate(self._views_single)
         self._cat = cat
         o = cat[self._gather]  # the linear entries; the others are overwritten below
         o *= self._gain
         o += self._bias
         r = cat[self._cat_R : self._cat_R + 9].tolist()
         w = cat[self._cat_w : self._cat_w + 3].tolist()
-        o[4:14], self._gaze_dir, self._torsion, self._speed = nonlinear_entries(r, w, o[0], o[1], self._target_list)
+        qw, qx = cat[self._cat_q : self._cat_q + 2].tolist()  # plain floats: numpy scalars are slow
+        o[4:14], self._gaze_dir, self._torsion, self._speed = nonlinear_entries(r, w, qw, qx, self._target_list)
         if not self._has_act:
             o[_O_ACT] = self._v_ctrl[:8]
         o[44] = self._steps / self.max_steps
