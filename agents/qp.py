@@ -319,10 +319,12 @@ class QPController:
         """
         m, d = self.plant.model, self._scratch
         pd = self.plant.data
-        mujoco.mj_getState(m, pd, self._state_buf, _STATE)
+        if self.refinements:  # the secant refinements restart rollouts from this state
+            mujoco.mj_getState(m, pd, self._state_buf, _STATE)
         base = pd.ctrl[:8].copy()
-        mujoco.mj_setState(m, d, self._state_buf, _STATE)
-        mujoco.mj_step1(m, d)
+        # the plant's data is fresh through stage 1 (Plant keeps it so): copy it, state and
+        # kinematics, which is cheaper than setting the state and recomputing the first half-step
+        mujoco.mj_copyData(d, m, pd)
         mujoco.mj_step2(m, d)
         P, Q = self.step_matrices(d)
         if self.n_horizon > 1:

@@ -20,7 +20,9 @@ more than the ratios). Definitions (also in bench.json under ``definitions``):
   ``qp_secant`` gives the same for the secant linearisation of the paper reproduction.
 * ``vector_steps_per_s``: total env steps per second of the batched vector env with 64 envs on 1
   and 2 threads, and of ``gym.make_vec(..., vectorization_mode="async")`` with 2 workers.
-* ``ppo_train_steps_per_s``: stable-baselines3 PPO (shipped config) learning on Saccade-v0.
+* ``ppo_train_steps_per_s``: stable-baselines3 PPO (shipped config) learning on Saccade-v0;
+  ``ppo_train_steps_per_s_batched_16``: the same on the batched env with 16 envs (``n_steps``
+  scaled so that each update sees as many steps).
 """
 
 from __future__ import annotations
@@ -226,6 +228,16 @@ def run_bench(quick: bool = False, quiet: bool = False) -> dict:
         results["ppo_config"] = {"n_envs": n_envs, "vec": "auto (subprocesses when n_envs > 1)",
                                  "timesteps": int(model.num_timesteps), "torch_threads": 1}
         venv.close()
+        # the same rollout size (n_envs x n_steps = 512 per env of the shipped config) on the batched env
+        kw = dict(algo_kwargs)
+        kw["n_steps"] = max(8, algo_kwargs.get("n_steps", 512) * n_envs // 16)
+        venv = make_envs("Oculomotor/Saccade-v0", harness["env_kwargs"], 16, seed=0, vec="batched")
+        venv = VecNormalize(venv, **(harness["normalize"] if isinstance(harness["normalize"], dict) else {}))
+        model = PPO(harness["policy"], venv, seed=0, verbose=0, **kw)
+        t = time.perf_counter()
+        model.learn(max(n_ppo, kw["n_steps"] * 16))
+        results["ppo_train_steps_per_s_batched_16"] = model.num_timesteps / (time.perf_counter() - t)
+        venv.close()
         torch_version = torch.__version__
     except ImportError as e:  # the train extra is not installed
         results["ppo_train_steps_per_s"] = None
@@ -266,6 +278,8 @@ def format_table(r: dict) -> str:
         ("  2 threads / single env", f"{r['vector_2_threads_over_single_env']:.2f}", ">= 2.5"),
         ("async vector env, 2 workers", f"{v['async_2_workers']:,.0f} steps/s", ""),
         ("PPO training (shipped config)", "n/a" if ppo is None else f"{ppo:,.0f} steps/s", ""),
+        ("PPO training, batched env, 16 envs", "n/a" if ppo is None else
+         f"{r['ppo_train_steps_per_s_batched_16']:,.0f} steps/s", ""),
     ]
     lines = ["| measure | value | target |", "|---|---|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]

@@ -112,3 +112,23 @@ def test_pretrained_agents_load_and_beat_random(task):
     learned = mean_error(lambda o: policy.predict(o, deterministic=True)[0])
     random = mean_error(lambda o: rng.uniform(-1, 1, 8).astype(np.float32))
     assert learned < random
+
+
+def test_training_on_the_batched_vector_env(tmp_path):
+    """``oculomotor train --vec batched``: PPO on the native batched env, saved with its settings."""
+    import yaml
+
+    env_id = "Oculomotor/Saccade-v0"
+    hp = load_hyperparams("ppo", env_id)
+    hp.update({"n_steps": 32, "batch_size": 64})
+    cfg = tmp_path / "cfg.yml"
+    cfg.write_text(yaml.safe_dump({env_id: hp}))
+    out = tmp_path / "run"
+    train(task="saccade", algo="ppo", timesteps=256, seed=2, config=str(cfg), out=out, n_envs=4, eval_freq=128,
+          eval_episodes=1, checkpoint_freq=128, progress=False, vec="batched")
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["finished"] and meta["timesteps_done"] >= 256 and meta["harness"]["vec"] == "batched"
+    policy = load_policy(out)
+    env = gym.make(policy.env_id, **policy.env_kwargs)
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.contains(policy.predict(obs, deterministic=True)[0])

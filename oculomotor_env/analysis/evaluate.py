@@ -56,6 +56,8 @@ from pathlib import Path
 
 import numpy as np
 
+from oculomotor_env.analysis.figures import pyplot as _pyplot
+from oculomotor_env.analysis.figures import save_figure
 from oculomotor_env.model import STRANDS
 
 TASKS = {"fixation": "Oculomotor/Fixation-v0", "saccade": "Oculomotor/Saccade-v0"}
@@ -554,22 +556,6 @@ def format_table(metrics: dict) -> str:
         interval = "n/a" if lo is None else f"[{fmt(lo)}, {fmt(hi)}]"
         lines.append(f"{name:{width}s} {fmt(s['mean']):>9s} {fmt(s['median']):>9s} {interval:>21s} {s['n']:5d}")
     return "\n".join(lines)
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save_figure(fig, path: Path) -> str:
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    tmp.replace(path)
-    return path.name
 
 
 def _none_to_nan(values) -> np.ndarray:

@@ -18,6 +18,7 @@ from typing import Callable, Iterable
 import mujoco
 import numpy as np
 
+from oculomotor_env.analysis.figures import save_figure as _save
 from oculomotor_env.model import STRANDS
 from oculomotor_env.plant import Plant
 
@@ -407,11 +408,6 @@ def _plots(results: dict, shots: dict, out: Path) -> list[str]:
     return files
 
 
-def _save(fig, path: Path) -> str:
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    tmp.replace(path)
-    return path.name
 
 
 # ---------------------------------------------------------------------------------- report
