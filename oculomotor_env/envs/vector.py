@@ -356,7 +356,9 @@ class OculomotorVectorEnv(gym.vector.VectorEnv):
                 obj[:] = list(infos[k])
                 obj[i] = v
                 infos[k] = obj
-            infos["_" + k][i] = True
+            mask = infos["_" + k].copy()  # the step's masks share one array: copy before writing
+            mask[i] = True
+            infos["_" + k] = mask
         return infos
 
     def close_extras(self, **kwargs) -> None:
