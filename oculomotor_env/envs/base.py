@@ -260,6 +260,7 @@ class OculomotorEnv(gym.Env):
         self._viewer = None
         self.plant.reset()  # the APH invariant's reference: pulley-insertion distances at rest
         self._pulley_ref = self.plant.pulley_to_insertion_mm.copy()
+        self._p2i, self._cat = self._pulley_ref.copy(), np.concatenate(self._views_single)
         self._last_obs = None
         self._init_kwargs = {}
 
@@ -519,6 +520,7 @@ class OculomotorEnv(gym.Env):
             self._np_random.bit_generator.state = state["rng"]
         self._steps = state["steps"]
         self.target_deg = state["target"]
+        self._observe()  # the cached readouts of the restored state (for info and a divergence)
         self._last_obs = state["last_obs"]
         self._set_task_state(state["task"])
 
