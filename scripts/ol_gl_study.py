@@ -551,13 +551,15 @@ def make_figures(groups: list[Group], res: dict, out_dir: Path, d: float = PAPER
                 ci = [(c, bins[c][m]["lo"], bins[c][m]["hi"]) for c in x if bins[c][m]["lo"] is not None]
                 if ci:
                     cx, lo, hi = map(np.array, zip(*ci))
-                    ax.fill_between(cx, lo, hi, color=col, alpha=0.2, lw=0)
+                    # OL - GL lies in [-1, 1]: clip the t intervals of few-run bins to what is possible
+                    ax.fill_between(cx, np.clip(lo, -1, 1), np.clip(hi, -1, 1), color=col, alpha=0.15, lw=0)
+        ax.set_ylim(-1.05, 1.05)
         ax.axhline(0.0, color="0.5", lw=0.8)
         ax.axhline(d, color="0.5", lw=0.8, ls="--")
         ax.set(xlabel="horizontal gaze (deg, + abduction)", title=f"{m}: OL − GL at fixation")
     axes[0].set_ylabel("OL − GL innervation")
     axes[0].legend(fontsize=7)
-    axes[1].text(0.99, 0.02, f"dashed: paper's margin {d:g}; shading: 95% t interval across runs",
+    axes[1].text(0.99, 0.02, f"dashed: paper's margin {d:g}; shading: 95% t interval across runs (clipped to [-1, 1])",
                  transform=axes[1].transAxes, ha="right", va="bottom", fontsize=7, color="0.4")
     fig.tight_layout()
     paths.append(_save(fig, out_dir / FIGURES[0]))
