@@ -167,7 +167,6 @@ class QPController:
         self.linearization = linearization
         self._scratch = mujoco.MjData(plant.model)
         m = plant.model
-        self._strand_ids = list(range(8))
         self._lengthrange = [m.actuator_lengthrange[i].copy() for i in range(8)]
         self._acc0 = [float(m.actuator_acc0[i]) for i in range(8)]
         self._gainprm = [m.actuator_gainprm[i, :9].copy() for i in range(8)]
@@ -450,7 +449,3 @@ class QPController:
         self.plant.set_innervation(a)
         self.plant.step(self.n_interval)
         return a
-
-
-def _conj(q: np.ndarray) -> np.ndarray:
-    return np.array([q[0], -q[1], -q[2], -q[3]])

@@ -183,13 +183,6 @@ class Plant:
     def _warning_count(self) -> int:
         return sum(self._warn_numbers[self._warn_ids].tolist())  # tolist + sum: 5x cheaper than ndarray.sum
 
-    def _check_finite(self) -> None:
-        d = self.data
-        if self._warning_count() != self._warnings_at_reset or not (
-            np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() and np.isfinite(d.act).all()
-        ):
-            self._raise_divergence()
-
     def _raise_divergence(self) -> None:
         self.diverged = True
         raise PlantDivergenceError(
@@ -341,10 +334,15 @@ class Plant:
         """Total tension of each strand (active + passive), grams-force, in STRANDS order."""
         d = self.data
         mujoco.mj_fwdActuation(self.model, d)  # the actuation stage is one substep behind after step()
-        # plain Python on 8 numbers: cheaper than a chain of tiny numpy calls (this is in env.step's info)
-        length, active = d.ten_length[self._strand_tendon].tolist(), d.actuator_force[: self.n_strands].tolist()
+        return self._tension_from(d.ten_length[self._strand_tendon].tolist(), d.actuator_force[: self.n_strands].tolist())
+
+    def _tension_from(self, length: list, active_force: list) -> np.ndarray:
+        """Total tension (gf) from strand path lengths (m) and actuator forces (N, <= 0), as lists.
+
+        Plain Python on 8 numbers: cheaper than a chain of tiny numpy calls (the env's step uses it).
+        """
         return np.array([k * (x - s) * (x - s) * (x > s) - f * _INV_GF
-                         for k, x, s, f in zip(self._passive_k2_gf_list, length, self._passive_slack_list, active)])
+                         for k, x, s, f in zip(self._passive_k2_gf_list, length, self._passive_slack_list, active_force)])
 
     # ------------------------------------------------------------------ pulleys and suspensions
     @property

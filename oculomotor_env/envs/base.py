@@ -251,7 +251,7 @@ class OculomotorEnv(gym.Env):
         self._has_act = pl._has_act
         self._ix_p2i = np.concatenate([pl._pulley_site, pl._insertion_site[:2]])
         d = pl.data  # views into MjData, cached: attribute access costs as much as the arithmetic
-        self._v_ctrl, self._v_site_xpos = d.ctrl, d.site_xpos
+        self._v_ctrl = d.ctrl
         self._setup_gather()
         self._gaze_dir, self._speed, self._torsion = (1.0, 0.0, 0.0), 0.0, 0.0
         self.target_deg = np.zeros(2)
@@ -343,11 +343,6 @@ class OculomotorEnv(gym.Env):
             pulley = d0 * d0 + d1 * d1
         return dict(zip(REWARD_TERMS, reward_terms(self.weights, self.hold_radius_deg, err, effort(a), pulley)))
 
-    def _pulley_to_insertion(self) -> np.ndarray:
-        """LR and MR pulley-to-insertion distances (mm) at the current state."""
-        x = self._v_site_xpos[self._ix_p2i].ravel().tolist()  # LR pulley, MR pulley, LR insertion, MR insertion
-        return np.array((distance_mm(x, 0, 6), distance_mm(x, 3, 9)))
-
     def _setup_gather(self) -> None:
         """Precompute one gather (index + affine map) from MjData to the observation's linear entries.
 
@@ -421,10 +416,9 @@ class OculomotorEnv(gym.Env):
         return self._last_obs
 
     def _tension(self) -> np.ndarray:
-        """Strand tensions (gf) from the last observation's gather: the formula of Plant.tension_g."""
-        cat, pl = self._cat, self.plant
-        return np.array([k * (x - s) * (x - s) * (x > s) - f * _INV_GF for k, x, s, f in zip(
-            pl._passive_k2_gf_list, cat[self._cat_len].tolist(), pl._passive_slack_list, cat[self._cat_force].tolist())])
+        """Strand tensions (gf) from the last observation's gather (Plant's formula, same numbers)."""
+        cat = self._cat
+        return self.plant._tension_from(cat[self._cat_len].tolist(), cat[self._cat_force].tolist())
 
     @staticmethod
     def _as_dict(flat: np.ndarray) -> dict:

@@ -83,7 +83,6 @@ class OculomotorVectorEnv(gym.vector.VectorEnv):
             raise ValueError("the batched vector env does not render; render a single env instead")
         if max_episode_steps is not None and not (isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1):
             raise ValueError(f"max_episode_steps = {max_episode_steps!r} must be a positive integer or None")
-        env_kwargs.pop("render_mode", None)
         self.num_envs = int(num_envs)
         self.num_threads = min(int(num_threads), self.num_envs)
         self.autoreset_mode = _MODES[mode]
@@ -302,7 +301,8 @@ class OculomotorVectorEnv(gym.vector.VectorEnv):
         self._steps = steps
         self._episode_steps += stepping
 
-        # step infos, batched (Gymnasium's vector info format: arrays plus "_key" masks)
+        # step infos, batched (Gymnasium's vector info format: arrays plus "_key" masks); the
+        # tension is Plant._tension_from written for arrays (same operations, same order)
         length = cat[:, e0._cat_len]
         tension = self._k2 * (length - self._slack) * (length - self._slack) * (length > self._slack) - cat[:, e0._cat_force] * _INV_GF
         infos = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
