@@ -34,9 +34,11 @@ def cmd_model_info(args) -> int:
         print(json.dumps(model_info_dict(plant), indent=2))
         return 0
     print(f"oculomotor plant (right eye) from {plant.params.origin}")
-    print(f"MuJoCo {mujoco.__version__}: nq={m.nq} nv={m.nv} nu={m.nu} (8 strands + 3 orbital-tissue) na={m.na} "
-          f"ntendon={m.ntendon} ({len(STRANDS)} strands + {len(SUSPENSIONS)} suspensions), "
-          f"timestep={m.opt.timestep * 1e3:g} ms")
+    n_tissue = m.nu - len(STRANDS)
+    n_coupling = m.ntendon - len(STRANDS) - len(SUSPENSIONS)
+    print(f"MuJoCo {mujoco.__version__}: nq={m.nq} nv={m.nv} nu={m.nu} ({len(STRANDS)} strands + {n_tissue} orbital-tissue) "
+          f"na={m.na} ntendon={m.ntendon} ({len(STRANDS)} strands + {len(SUSPENSIONS)} suspensions + {n_coupling} layer "
+          f"couplings), timestep={m.opt.timestep * 1e3:g} ms")
     print("\nFrame: x anterior, y subject's left (medial), z up; origin globe centre. "
           "Gaze angles: abduction, elevation, extorsion > 0 (deg).")
     arms = plant.moment_arms_mm()
@@ -237,6 +239,24 @@ def cmd_cache_start_states(args) -> int:
     return 0
 
 
+def cmd_calibrate(args) -> int:
+    from oculomotor_env.analysis.calibrate import calibrate
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        print(f"error: --out {out} is a file, not a folder", file=sys.stderr)
+        return 2
+    r = calibrate(out, budget=args.budget, workers=args.workers, params=args.params, quick=args.quick,
+                  progress=not args.quiet)
+    fitted = r["validation"]["fitted"]["checks"]
+    for c in fitted:
+        print(f"  [{'pass' if c['pass'] else 'FAIL'}] ({c['role']}) {c['description']}: {c['value']} (target {c['target']})")
+    print(f"objective {r['start']['objective']:.4g} -> {r['best']['objective']:.4g} over {r['completed']} candidates; "
+          f"{sum(c['pass'] for c in fitted)} of {len(fitted)} targets pass")
+    print(f"wrote {out / 'calibration.json'}, {out / 'report.md'} and {r['fitted_params']}")
+    return 0
+
+
 def cmd_train(args) -> int:
     try:
         from training.train import parse_env_kwargs, train
@@ -331,6 +351,15 @@ def build_parser() -> argparse.ArgumentParser:
     tun.add_argument("--quiet", action="store_true", help="no progress bar")
     tun.set_defaults(func=cmd_tune_pulleys)
 
+    cal = sub.add_parser("calibrate", help="identify the plant's mechanics against human data (CMA-ES, resumable)")
+    add_params(cal)
+    cal.add_argument("--out", default="docs/calibration", help="output folder (default docs/calibration); rerun to resume")
+    cal.add_argument("--budget", type=int, default=200, help="candidates to evaluate in total (default 200)")
+    cal.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
+    cal.add_argument("--quick", action="store_true", help="tiny catapult sets and fixation sweep (for tests)")
+    cal.add_argument("--quiet", action="store_true", help="no progress bar")
+    cal.set_defaults(func=cmd_calibrate)
+
     rec = sub.add_parser("record", help="write a video of a policy on a task (needs the video extra)")
     rec.add_argument("--policy", choices=["qp", "random"], default="qp")
     rec.add_argument("--task", choices=["fixation", "saccade"], default="saccade")
@@ -407,6 +436,8 @@ _RANGES = {
     "fps": (1, 240, False, ""),
     "timesteps": (1, 10**10, False, ""),
     "n_envs": (1, 64, False, ""),
+    "budget": (1, 100_000, False, ""),
+    "workers": (1, 64, False, ""),
 }
 
 

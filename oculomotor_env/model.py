@@ -8,11 +8,14 @@ extraocular muscle pulleys") onto MuJoCo:
 Paper                     MuJoCo
 ========================  ======================================================================
 globe                     body ``globe`` with a ball joint at the globe centre (the world origin)
-orbital tissue            3 passive actuators on the ball joint (gain 0, affine bias): a linear
-                          spring-damper per axis of the rotation vector (torsional x, vertical y,
-                          horizontal z)
+orbital tissue            per axis of the rotation vector (torsional x, vertical y, horizontal z)
+                          a linear spring-damper: 3 passive actuators (gain 0, affine bias) on
+                          the ball joint; or, with ``slow_compliance_fraction`` > 0, two Voigt
+                          elements in series: globe -> small-inertia ``orbital_node`` (site
+                          transmission relative to the node) -> orbit (joint actuators)
 contractile strand        spatial tendon + MuJoCo ``muscle`` actuator (FL, FV; active force
-                          only) + one-sided quadratic tendon spring (the passive element)
+                          only) + one-sided quadratic tendon spring (the passive element) +
+                          linear tendon damping (muscle viscosity, ``passive_damping``)
 GL strand (LR, MR)        annulus -> posterior and anterior via points inside the pulley tube
                           -> wraps the globe (sphere + world-fixed side site) -> scleral insertion
 OL strand (LR, MR)        annulus -> OL insertion on the outer wall of the pulley tube
@@ -25,6 +28,11 @@ inner suspensions (4)     two followers (posterior, anterior) inside the tube ca
                           (``clearance``: the GL can never leave the tube) and centred by a
                           superior and an inferior spring tendon each; the GL slides through
                           the via points freely (longitudinal travel)
+layer coupling (LR, MR)   spring-damper tendon along the GL's path anterior of the tube
+                          (anterior follower -> globe wrap -> insertion): the shear between the
+                          GL and its tube (``coupling_stiffness``, ``coupling_damping``; 0 = none)
+SR, IR orbital layers     insert on their (fixed) pulleys: only ``1 - vertical_rectus_ol_fraction``
+                          of the maximal force reaches the globe
 tendon (GL, SR, IR, SO)   rigid: tendon slack length enters the muscle's length normalisation
 activation                MuJoCo muscle activation dynamics (tau_act, tau_deact) or none
 ========================  ======================================================================
@@ -60,6 +68,7 @@ SUSPENSIONS = tuple(f"{m}_{k}" for m in LAYERED_MUSCLES for k in SUSPENSION_KIND
 """The 16 suspension tendons: 8 per pulley tube (LR, MR)."""
 
 TISSUE_AXES = ("torsional", "vertical", "horizontal")
+VERTICAL_RECTI = ("SR", "IR")
 
 _INTEGRATORS = {
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -82,6 +91,7 @@ class StrandSpec:
     vmax: float  # L0/s
     passive_slack_length: float  # m, MTU length where the passive force starts
     passive_k2: float  # N/m^2, passive force = k2 * (L - slack)^2 above slack
+    damping: float = 0.0  # N s/m, viscous force = damping * lengthening rate
 
 
 @dataclass(frozen=True)
@@ -147,9 +157,32 @@ def _mat2quat(mat: np.ndarray) -> np.ndarray:
     return q
 
 
-def build_plant_model(params: PlantParams | None = None) -> PlantModel:
-    """Build and compile the plant from a validated parameter set (the default file if None)."""
-    p = params if params is not None else load_params()
+_COLORS = {"GL": [0.75, 0.15, 0.15, 1], "OL": [0.95, 0.55, 0.1, 1], "whole": [0.7, 0.2, 0.3, 1]}
+
+
+@dataclass
+class _Build:
+    """What the element builders share while the spec is assembled."""
+
+    spec: mujoco.MjSpec
+    p: PlantParams
+    globe: mujoco.MjsBody
+    strands: list = field(default_factory=list)
+    suspensions: list = field(default_factory=list)
+    frames: dict = field(default_factory=dict)
+
+    @property
+    def world(self) -> mujoco.MjsBody:
+        return self.spec.worldbody
+
+    @property
+    def radius(self) -> float:
+        return self.p["globe"]["radius"].si
+
+
+# ------------------------------------------------------------------------------ the elements
+def _new_spec(p: PlantParams) -> mujoco.MjSpec:
+    """Empty spec with the numerical options, visual settings and a light."""
     spec = mujoco.MjSpec()
     spec.modelname = "oculomotor_plant"
     spec.option.timestep = p["simulation"]["timestep"].si
@@ -163,230 +196,325 @@ def build_plant_model(params: PlantParams | None = None) -> PlantModel:
     spec.visual.global_.offheight = 960
     spec.stat.extent = 0.08
     spec.stat.center = [-0.01, 0.0, 0.0]
+    spec.worldbody.add_light(pos=[0.1, 0.0, 0.15], dir=[-0.5, 0.0, -1.0], diffuse=[0.8, 0.8, 0.8])
+    return spec
 
+
+def _add_globe(spec: mujoco.MjSpec, p: PlantParams) -> mujoco.MjsBody:
+    """The globe: a sphere on a ball joint at the world origin, with cornea marker and gaze site."""
     radius = p["globe"]["radius"].si
-    world = spec.worldbody
-    world.add_light(pos=[0.1, 0.0, 0.15], dir=[-0.5, 0.0, -1.0], diffuse=[0.8, 0.8, 0.8])
-
-    # --- globe -----------------------------------------------------------------------------
-    globe = world.add_body(name="globe", pos=[0, 0, 0])
+    globe = spec.worldbody.add_body(name="globe", pos=[0, 0, 0])
     globe.explicitinertial = True
     globe.mass = p["globe"]["mass"].si
     globe.inertia = [p["globe"]["inertia"].si] * 3
     globe.add_joint(name="globe", type=mujoco.mjtJoint.mjJNT_BALL)
-    globe.add_geom(
-        name="globe",
-        type=mujoco.mjtGeom.mjGEOM_SPHERE,
-        size=[radius, 0, 0],
-        rgba=[0.95, 0.93, 0.88, 1.0],
-        contype=0,
-        conaffinity=0,
-        mass=0,
-    )
+    globe.add_geom(name="globe", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[radius, 0, 0],
+                   rgba=[0.95, 0.93, 0.88, 1.0], contype=0, conaffinity=0, mass=0)
     # cornea and iris markers show the line of sight (x axis of the globe)
-    globe.add_geom(
-        name="cornea",
-        type=mujoco.mjtGeom.mjGEOM_SPHERE,
-        size=[0.2 * radius, 0, 0],
-        pos=[0.88 * radius, 0, 0],
-        rgba=[0.2, 0.35, 0.6, 1.0],
-        contype=0,
-        conaffinity=0,
-        mass=0,
-    )
+    globe.add_geom(name="cornea", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.2 * radius, 0, 0],
+                   pos=[0.88 * radius, 0, 0], rgba=[0.2, 0.35, 0.6, 1.0], contype=0, conaffinity=0, mass=0)
     globe.add_site(name="gaze", pos=[radius, 0, 0], size=[0.0005, 0, 0])
+    return globe
 
-    timeconst = [p["activation"]["tau_activation"].si, p["activation"]["tau_deactivation"].si]
-    dynamics = p["activation"]["dynamics"].value
-    curves = p["muscle_curves"]
-    ol_fraction = p["layers"]["ol_force_fraction"].si
 
-    strands: list[StrandSpec] = []
-    suspensions: list[SuspensionSpec] = []
-    frames: dict[str, PulleyFrame] = {}
-    colors = {"GL": [0.75, 0.15, 0.15, 1], "OL": [0.95, 0.55, 0.1, 1], "whole": [0.7, 0.2, 0.3, 1]}
+def _add_strand(b: _Build, name: str, muscle: str, layer: str, path: list, max_force: float, l_opt: float,
+                l_ts: float, vmax: float) -> None:
+    """One contractile strand: tendon path, Hill muscle actuator, passive spring and viscosity."""
+    p, spec = b.p, b.spec
+    curves, act_p = p["muscle_curves"], p["activation"]
+    tendon = spec.add_tendon(name=name, width=0.0007, rgba=_COLORS[layer])
+    for kind, *args in path:
+        if kind == "site":
+            tendon.wrap_site(args[0])
+        else:
+            tendon.wrap_geom(args[0], args[1])
+    e0, e1 = curves["passive_slack"].si, curves["passive_one_force"].si
+    slack = l_ts + e0 * l_opt
+    k2 = max_force / ((e1 - e0) * l_opt) ** 2
+    tendon.stiffness = [0.0, k2, 0.0]  # quadratic one-sided passive element
+    tendon.springlength = [0.0, slack]
+    # muscle viscosity: linear in the path's stretch rate, F0 / L0 per unit of passive_damping
+    damping = curves["passive_damping"].si * max_force / l_opt
+    if damping > 0:
+        tendon.damping = [damping, 0.0, 0.0]
+    timeconst = [act_p["tau_activation"].si, act_p["tau_deactivation"].si]
+    act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_TENDON)
+    act.set_to_muscle(
+        timeconst=timeconst,
+        tausmooth=0.0,
+        range=[0.5, 1.5],
+        force=max_force,
+        scale=1.0,
+        lmin=curves["fl_min"].si,
+        lmax=curves["fl_max"].si,
+        vmax=vmax,
+        fpmax=1.0,  # unused: the muscle's bias is switched off below
+        fvmax=curves["fv_max"].si,
+    )
+    act.biastype = mujoco.mjtBias.mjBIAS_NONE  # the passive element is the tendon spring above
+    dynamics = act_p["dynamics"].value
+    if dynamics == "linear":
+        # da/dt = (u - a) / tau, integrated exactly: the force is affine in innervation
+        act.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
+        act.dynprm = [timeconst[0]] + [0.0] * 9
+    elif dynamics == "none":
+        act.dyntype = mujoco.mjtDyn.mjDYN_NONE
+    act.actearly = bool(act_p["actearly"].value)
+    act.lengthrange = [l_ts + 0.5 * l_opt, l_ts + 1.5 * l_opt]
+    act.ctrllimited = True
+    act.ctrlrange = [0.0, 1.0]
+    b.strands.append(StrandSpec(name, muscle, layer, max_force, l_opt, l_ts, vmax, slack, k2, damping))
 
-    def add_strand(name, muscle, layer, path, max_force, l_opt, l_ts, vmax):
-        tendon = spec.add_tendon(name=name, width=0.0007, rgba=colors[layer])
-        for kind, *args in path:
-            if kind == "site":
-                tendon.wrap_site(args[0])
-            else:
-                tendon.wrap_geom(args[0], args[1])
-        e0, e1 = curves["passive_slack"].si, curves["passive_one_force"].si
-        slack = l_ts + e0 * l_opt
-        k2 = max_force / ((e1 - e0) * l_opt) ** 2
-        tendon.stiffness = [0.0, k2, 0.0]  # quadratic one-sided passive element
-        tendon.springlength = [0.0, slack]
-        act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_TENDON)
-        act.set_to_muscle(
-            timeconst=timeconst,
-            tausmooth=0.0,
-            range=[0.5, 1.5],
-            force=max_force,
-            scale=1.0,
-            lmin=curves["fl_min"].si,
-            lmax=curves["fl_max"].si,
-            vmax=vmax,
-            fpmax=1.0,  # unused: the muscle's bias is switched off below
-            fvmax=curves["fv_max"].si,
-        )
-        act.biastype = mujoco.mjtBias.mjBIAS_NONE  # the passive element is the tendon spring above
-        if dynamics == "linear":
-            # da/dt = (u - a) / tau, integrated exactly: the force is affine in innervation
-            act.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
-            act.dynprm = [timeconst[0]] + [0.0] * 9
-        elif dynamics == "none":
-            act.dyntype = mujoco.mjtDyn.mjDYN_NONE
-        act.actearly = bool(p["activation"]["actearly"].value)
-        act.lengthrange = [l_ts + 0.5 * l_opt, l_ts + 1.5 * l_opt]
-        act.ctrllimited = True
-        act.ctrlrange = [0.0, 1.0]
-        strands.append(StrandSpec(name, muscle, layer, max_force, l_opt, l_ts, vmax, slack, k2))
 
-    def side_site(name, a, b):
-        """World-fixed side site beside the arc from a to b, so the wrap never flips side."""
-        d = _unit(_unit(a) + _unit(b))
-        world.add_site(name=name, pos=list(1.6 * radius * d), size=[0.0003, 0, 0], group=3)
+def _add_side_site(b: _Build, name: str, a: np.ndarray, c: np.ndarray) -> None:
+    """World-fixed side site beside the arc from a to c, so the wrap never flips side."""
+    d = _unit(_unit(a) + _unit(c))
+    b.world.add_site(name=name, pos=list(1.6 * b.radius * d), size=[0.0003, 0, 0], group=3)
 
-    def add_suspension(name, site_a, site_b, stiffness, rest_length):
-        t = spec.add_tendon(name=name, width=0.0003, rgba=[0.35, 0.6, 0.35, 1])
-        t.wrap_site(site_a)
-        t.wrap_site(site_b)
-        t.stiffness = [stiffness, 0.0, 0.0]
-        t.springlength = [0.0, rest_length]  # pulls only, above its rest length
-        suspensions.append(SuspensionSpec(name, stiffness, rest_length))
 
-    layered = {m: None for m in LAYERED_MUSCLES}
-    for m in MUSCLES:
-        q = p.muscles[m]
-        origin, pulley, insertion = q["origin"].si, q["pulley"].si, q["insertion"].si
-        F, l_opt, l_ts = q["max_force"].si, q["optimal_length"].si, q["tendon_slack"].si
-        vmax = q["vmax"].si * curves["vmax_scale"].si
-        world.add_site(name=f"{m}_origin", pos=list(origin), size=[0.0004, 0, 0])
-        globe.add_site(name=f"{m}_insertion", pos=list(insertion), size=[0.0005, 0, 0], rgba=[0.2, 0.2, 0.2, 1])
-        if m not in layered:
-            world.add_site(name=f"{m}_pulley", pos=list(pulley), size=[0.0006, 0, 0], rgba=[0.2, 0.5, 0.2, 1])
-            side_site(f"{m}_side", pulley, insertion)
-            path = [("site", f"{m}_origin"), ("site", f"{m}_pulley"), ("geom", "globe", f"{m}_side"), ("site", f"{m}_insertion")]
-            add_strand(m, m, "whole", path, F, l_opt, l_ts, vmax)
-            continue
+def _add_suspension(b: _Build, name: str, site_a: str, site_b: str, stiffness: float, rest_length: float) -> None:
+    """A linear spring tendon that pulls only above its rest length."""
+    t = b.spec.add_tendon(name=name, width=0.0003, rgba=[0.35, 0.6, 0.35, 1])
+    t.wrap_site(site_a)
+    t.wrap_site(site_b)
+    t.stiffness = [stiffness, 0.0, 0.0]
+    t.springlength = [0.0, rest_length]  # pulls only, above its rest length
+    b.suspensions.append(SuspensionSpec(name, stiffness, rest_length))
 
-        # --- pulley tube of a horizontal rectus ----------------------------------------------
-        t = p.pulleys[m]
-        frame = pulley_frame(origin, pulley, insertion)
-        frames[m] = frame
+
+def _muscle_sites(b: _Build, m: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Origin (world) and insertion (globe) sites of a muscle; returns origin, pulley, insertion (m)."""
+    q = b.p.muscles[m]
+    origin, pulley, insertion = q["origin"].si, q["pulley"].si, q["insertion"].si
+    b.world.add_site(name=f"{m}_origin", pos=list(origin), size=[0.0004, 0, 0])
+    b.globe.add_site(name=f"{m}_insertion", pos=list(insertion), size=[0.0005, 0, 0], rgba=[0.2, 0.2, 0.2, 1])
+    return origin, pulley, insertion
+
+
+def _strand_constants(b: _Build, m: str) -> tuple[float, float, float, float]:
+    """Maximal force (N), optimal length (m), tendon slack (m) and vmax (L0/s) of a muscle."""
+    q = b.p.muscles[m]
+    vmax = q["vmax"].si * b.p["muscle_curves"]["vmax_scale"].si
+    return q["max_force"].si, q["optimal_length"].si, q["tendon_slack"].si, vmax
+
+
+def _add_fixed_pulley_muscle(b: _Build, m: str) -> None:
+    """SR, IR, SO, IO: origin -> fixed pulley (or trochlea) -> wrap on the globe -> insertion.
+
+    SR and IR are bilaminar too: their orbital layer inserts on their pulley, which this model
+    holds fixed, so only the global layer's share (1 - ``layers.vertical_rectus_ol_fraction``)
+    of the maximal force reaches the globe.
+    """
+    origin, pulley, insertion = _muscle_sites(b, m)
+    F, l_opt, l_ts, vmax = _strand_constants(b, m)
+    if m in VERTICAL_RECTI:
+        F *= 1.0 - b.p["layers"]["vertical_rectus_ol_fraction"].si
+    b.world.add_site(name=f"{m}_pulley", pos=list(pulley), size=[0.0006, 0, 0], rgba=[0.2, 0.5, 0.2, 1])
+    _add_side_site(b, f"{m}_side", pulley, insertion)
+    path = [("site", f"{m}_origin"), ("site", f"{m}_pulley"), ("geom", "globe", f"{m}_side"), ("site", f"{m}_insertion")]
+    _add_strand(b, m, m, "whole", path, F, l_opt, l_ts, vmax)
+
+
+class _TubeFrame:
+    """Tube-frame (axial, up, outward) coordinates of one pulley tube, and its body rotation."""
+
+    def __init__(self, frame: PulleyFrame):
         axial, up, outward = frame.axes.T
-        R = np.column_stack([axial, up, np.cross(axial, up)])  # body frame (right-handed)
-        w_sign = float(np.sign(np.dot(R[:, 2], outward)))  # body z = w_sign * outward
+        self.centre = frame.centre
+        self.R = np.column_stack([axial, up, np.cross(axial, up)])  # body frame (right-handed)
+        self.w_sign = float(np.sign(np.dot(self.R[:, 2], outward)))  # body z = w_sign * outward
 
-        def local(a, v, w):
-            """Tube-frame (axial, up, outward) coordinates -> tube-body coordinates."""
-            return np.array([a, v, w_sign * w])
+    def local(self, a, v, w) -> np.ndarray:
+        """Tube-frame (axial, up, outward) coordinates -> tube-body coordinates."""
+        return np.array([a, v, self.w_sign * w])
 
-        half, rad, clear = 0.5 * t["length"].si, t["radius"].si, t["clearance"].si
-        tube = world.add_body(name=f"{m}_tube", pos=list(pulley), quat=list(_mat2quat(R)))
-        tube.explicitinertial = True
-        tube.mass = t["mass"].si
-        tube.inertia = [1e-10] * 3
-        for axis_name, axis in zip(("axial", "vertical", "outward"), (local(1, 0, 0), local(0, 1, 0), local(0, 0, 1))):
-            tube.add_joint(
-                name=f"{m}_tube_{axis_name}",
+    def to_world(self, v) -> np.ndarray:
+        return self.centre + self.R @ np.asarray(v)
+
+
+def _add_tube_body(b: _Build, m: str, tf: _TubeFrame) -> mujoco.MjsBody:
+    """The pulley tube: a rigid sleeve on 3 slide joints, with the OL insertion on its outer wall."""
+    t = b.p.pulleys[m]
+    half, rad = 0.5 * t["length"].si, t["radius"].si
+    tube = b.world.add_body(name=f"{m}_tube", pos=list(tf.centre), quat=list(_mat2quat(tf.R)))
+    tube.explicitinertial = True
+    tube.mass = t["mass"].si
+    tube.inertia = [1e-10] * 3
+    for axis_name, axis in zip(("axial", "vertical", "outward"), (tf.local(1, 0, 0), tf.local(0, 1, 0), tf.local(0, 0, 1))):
+        tube.add_joint(name=f"{m}_tube_{axis_name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(axis),
+                       damping=t["damping"].si)
+    tube.add_geom(name=f"{m}_tube", type=mujoco.mjtGeom.mjGEOM_CYLINDER, fromto=[-half, 0, 0, half, 0, 0],
+                  size=[rad, 0, 0], rgba=[0.3, 0.7, 0.4, 0.35], contype=0, conaffinity=0, mass=0)
+    tube.add_site(name=f"{m}_pulley", pos=list(tf.local(0, 0, rad)), size=[0.0006, 0, 0], rgba=[0.1, 0.5, 0.1, 1])
+    return tube
+
+
+def _add_outer_suspensions(b: _Build, m: str, tf: _TubeFrame, tube: mujoco.MjsBody) -> None:
+    """4 springs from fixed orbital-wall sites to the tube wall at each end, superior and inferior."""
+    t = b.p.pulleys[m]
+    half, rad = 0.5 * t["length"].si, t["radius"].si
+    for end, sign_a in (("anterior", 1.0), ("posterior", -1.0)):
+        offset = t[f"outer_{end}_offset"].si
+        k = t[f"outer_{end}_stiffness"].si
+        for side, sign_v in (("superior", 1.0), ("inferior", -1.0)):
+            attach = tf.local(sign_a * half, sign_v * rad, 0.0)
+            wall = attach + tf.local(offset[0], sign_v * offset[1], offset[2])
+            name = f"{m}_outer_{end}_{side}"
+            tube.add_site(name=f"{name}_tube", pos=list(attach), size=[0.0003, 0, 0])
+            b.world.add_site(name=f"{name}_wall", pos=list(tf.to_world(wall)), size=[0.0004, 0, 0], rgba=[0.4, 0.4, 0.4, 1])
+            rest = (1.0 - t["outer_prestrain"].si) * np.linalg.norm(wall - attach)
+            _add_suspension(b, name, f"{name}_wall", f"{name}_tube", k, rest)
+
+
+def _add_followers(b: _Build, m: str, tf: _TubeFrame, tube: mujoco.MjsBody) -> None:
+    """Two followers carry the GL via points on transverse slides limited by the tube wall,
+    each centred by a superior and an inferior inner suspension."""
+    t = b.p.pulleys[m]
+    half, clear, inner = 0.5 * t["length"].si, t["clearance"].si, t["inner_offset"].si
+    for end, sign_a in (("posterior", -1.0), ("anterior", 1.0)):
+        f = tube.add_body(name=f"{m}_follower_{end}", pos=[sign_a * half, 0, 0])
+        f.explicitinertial = True
+        f.mass = t["follower_mass"].si
+        f.inertia = [1e-11] * 3
+        for axis_name, axis in (("vertical", tf.local(0, 1, 0)), ("outward", tf.local(0, 0, 1))):
+            f.add_joint(
+                name=f"{m}_follower_{end}_{axis_name}",
                 type=mujoco.mjtJoint.mjJNT_SLIDE,
                 axis=list(axis),
-                damping=t["damping"].si,
+                range=[-clear, clear],
+                limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                damping=t["follower_damping"].si,
+                solref_limit=[0.002, 1.0],  # stiff tube wall (>= 2 timesteps)
             )
-        tube.add_geom(
-            name=f"{m}_tube",
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            fromto=[-half, 0, 0, half, 0, 0],
-            size=[rad, 0, 0],
-            rgba=[0.3, 0.7, 0.4, 0.35],
-            contype=0,
-            conaffinity=0,
-            mass=0,
-        )
-        tube.add_site(name=f"{m}_pulley", pos=list(local(0, 0, rad)), size=[0.0006, 0, 0], rgba=[0.1, 0.5, 0.1, 1])
+        f.add_site(name=f"{m}_GL_{end}", pos=[0, 0, 0], size=[0.0003, 0, 0])
+        for side, sign_v in (("superior", 1.0), ("inferior", -1.0)):
+            name = f"{m}_inner_{end}_{side}"
+            anchor = tf.local(sign_a * half + inner[0], sign_v * inner[1], inner[2])
+            tube.add_site(name=f"{name}_tube", pos=list(anchor), size=[0.0002, 0, 0])
+            rest = (1.0 - t["inner_prestrain"].si) * np.linalg.norm(anchor - tf.local(sign_a * half, 0, 0))
+            _add_suspension(b, name, f"{m}_GL_{end}", f"{name}_tube", t["inner_stiffness"].si, rest)
 
-        def local_to_world(v):
-            return pulley + R @ np.asarray(v)
 
-        # outer suspensions: tube wall at each end, superior and inferior, to orbital-wall origins
-        for end, sign_a in (("anterior", 1.0), ("posterior", -1.0)):
-            offset = t[f"outer_{end}_offset"].si
-            k = t[f"outer_{end}_stiffness"].si
-            for side, sign_v in (("superior", 1.0), ("inferior", -1.0)):
-                attach = local(sign_a * half, sign_v * rad, 0.0)
-                wall = attach + local(offset[0], sign_v * offset[1], offset[2])
-                name = f"{m}_outer_{end}_{side}"
-                tube.add_site(name=f"{name}_tube", pos=list(attach), size=[0.0003, 0, 0])
-                world.add_site(name=f"{name}_wall", pos=list(local_to_world(wall)), size=[0.0004, 0, 0], rgba=[0.4, 0.4, 0.4, 1])
-                rest = (1.0 - t["outer_prestrain"].si) * np.linalg.norm(wall - attach)
-                add_suspension(name, f"{name}_wall", f"{name}_tube", k, rest)
+def _add_layered_muscle(b: _Build, m: str) -> None:
+    """LR, MR: a pulley tube, and the muscle split into GL (through the tube) and OL (on the tube)."""
+    origin, pulley, insertion = _muscle_sites(b, m)
+    F, l_opt, l_ts, vmax = _strand_constants(b, m)
+    frame = pulley_frame(origin, pulley, insertion)
+    b.frames[m] = frame
+    tf = _TubeFrame(frame)
+    tube = _add_tube_body(b, m, tf)
+    _add_outer_suspensions(b, m, tf, tube)
+    _add_followers(b, m, tf, tube)
+    _add_side_site(b, f"{m}_side", pulley, insertion)
+    gl_path = [
+        ("site", f"{m}_origin"),
+        ("site", f"{m}_GL_posterior"),
+        ("site", f"{m}_GL_anterior"),
+        ("geom", "globe", f"{m}_side"),
+        ("site", f"{m}_insertion"),
+    ]
+    ol_fraction = b.p["layers"]["ol_force_fraction"].si
+    _add_strand(b, f"{m}_GL", m, "GL", gl_path, (1 - ol_fraction) * F, l_opt, l_ts, vmax)
+    rad = b.p.pulleys[m]["radius"].si
+    ol_insert = tf.to_world(tf.local(0, 0, rad))
+    ol_lopt = np.linalg.norm(ol_insert - origin) / b.p["layers"]["ol_primary_length"].si
+    _add_strand(b, f"{m}_OL", m, "OL", [("site", f"{m}_origin"), ("site", f"{m}_pulley")], ol_fraction * F, ol_lopt, 0.0, vmax)
 
-        # followers: GL via points on transverse slides, limited by the tube wall
-        inner = t["inner_offset"].si
-        for end, sign_a in (("posterior", -1.0), ("anterior", 1.0)):
-            f = tube.add_body(name=f"{m}_follower_{end}", pos=[sign_a * half, 0, 0])
-            f.explicitinertial = True
-            f.mass = t["follower_mass"].si
-            f.inertia = [1e-11] * 3
-            for axis_name, axis in (("vertical", local(0, 1, 0)), ("outward", local(0, 0, 1))):
-                f.add_joint(
-                    name=f"{m}_follower_{end}_{axis_name}",
-                    type=mujoco.mjtJoint.mjJNT_SLIDE,
-                    axis=list(axis),
-                    range=[-clear, clear],
-                    limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                    damping=t["follower_damping"].si,
-                    solref_limit=[0.002, 1.0],  # stiff tube wall (>= 2 timesteps)
-                )
-            f.add_site(name=f"{m}_GL_{end}", pos=[0, 0, 0], size=[0.0003, 0, 0])
-            for side, sign_v in (("superior", 1.0), ("inferior", -1.0)):
-                name = f"{m}_inner_{end}_{side}"
-                anchor = local(sign_a * half + inner[0], sign_v * inner[1], inner[2])
-                tube.add_site(name=f"{name}_tube", pos=list(anchor), size=[0.0002, 0, 0])
-                rest = (1.0 - t["inner_prestrain"].si) * np.linalg.norm(anchor - local(sign_a * half, 0, 0))
-                add_suspension(name, f"{m}_GL_{end}", f"{name}_tube", t["inner_stiffness"].si, rest)
 
-        side_site(f"{m}_side", pulley, insertion)
-        gl_path = [
-            ("site", f"{m}_origin"),
-            ("site", f"{m}_GL_posterior"),
-            ("site", f"{m}_GL_anterior"),
-            ("geom", "globe", f"{m}_side"),
-            ("site", f"{m}_insertion"),
-        ]
-        add_strand(f"{m}_GL", m, "GL", gl_path, (1 - ol_fraction) * F, l_opt, l_ts, vmax)
-        ol_insert = local_to_world(local(0, 0, rad))
-        ol_lopt = np.linalg.norm(ol_insert - origin) / p["layers"]["ol_primary_length"].si
-        add_strand(f"{m}_OL", m, "OL", [("site", f"{m}_origin"), ("site", f"{m}_pulley")], ol_fraction * F, ol_lopt, 0.0, vmax)
+def _add_layer_coupling(b: _Build, m: str) -> None:
+    """Longitudinal visco-elastic coupling between a GL and its pulley tube (off when both are 0).
 
-    # orbital tissue: a spring-damper per rotation-vector axis (actuators with zero gain)
-    K, B = p["orbital_tissue"]["stiffness"].si, p["orbital_tissue"]["damping"].si
+    The shear between the tube and the GL sliding through it changes the GL's tension anterior
+    of the tube by k (L - L0) + c dL/dt, with L the path from the tube's anterior follower round
+    the globe to the insertion (L0 at the rest configuration); the reaction acts on the tube. A
+    spring tendon along that path is exactly this force.
+    """
+    lay = b.p["layers"]
+    k, c = lay["coupling_stiffness"].si, lay["coupling_damping"].si
+    if k == 0 and c == 0:
+        return
+    t = b.spec.add_tendon(name=f"{m}_coupling", width=0.0002, rgba=[0.6, 0.3, 0.6, 0.6], group=3)
+    t.wrap_site(f"{m}_GL_anterior")
+    t.wrap_geom("globe", f"{m}_side")
+    t.wrap_site(f"{m}_insertion")
+    t.stiffness = [k, 0.0, 0.0]
+    t.springlength = [-1.0, -1.0]  # two-sided, rest length at qpos0 (primary position, tubes at rest)
+    t.damping = [c, 0.0, 0.0]
+
+
+def _add_tissue_element(b: _Build, name: str, stiffness: np.ndarray, damping: np.ndarray, *, joint: str | None = None,
+                        site: str | None = None, refsite: str | None = None) -> None:
+    """A linear spring-damper per rotation-vector axis (actuators with zero gain and affine bias),
+    on a ball joint (world-referenced) or between two sites (site relative to refsite)."""
     for i, axis in enumerate(TISSUE_AXES):
-        gear = [0.0] * 6
-        gear[i] = 1.0
-        a = spec.add_actuator(name=f"orbital_tissue_{axis}", target="globe", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        if joint is not None:
+            gear = [0.0] * 6
+            gear[i] = 1.0
+            a = b.spec.add_actuator(name=f"{name}_{axis}", target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        else:
+            gear = [0.0] * 6
+            gear[3 + i] = 1.0  # rotational part of the site transmission
+            a = b.spec.add_actuator(name=f"{name}_{axis}", target=site, refsite=refsite, trntype=mujoco.mjtTrn.mjTRN_SITE)
         a.gear = gear
         a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
         a.gainprm = [0.0] * 10
         a.biastype = mujoco.mjtBias.mjBIAS_AFFINE
         bias = [0.0] * 10
-        bias[1], bias[2] = -K[i], -B[i]
+        bias[1], bias[2] = -stiffness[i], -damping[i]
         a.biasprm = bias
         a.ctrllimited = False
 
-    # cameras look at the orbit centre from the temporal side ("lateral", the paper's Fig. 5 view)
-    # and from front-temporal-above ("oblique")
+
+def _add_orbital_tissue(b: _Build) -> None:
+    """Passive globe restraint: one Voigt element per axis, or two in series.
+
+    ``slow_compliance_fraction`` f = 0: a spring-damper (stiffness K, damping B) from the globe
+    to the orbit. f > 0: the same static compliance 1/K split into a fast Voigt element
+    (stiffness K / (1 - f), damping B) from the globe to an orbital-tissue node, in series with
+    a slow one (stiffness K / f, time constant ``slow_time_constant``) from the node to the
+    orbit: a two-time-constant plant (Sklavos et al. 2006). The node is a small-inertia body
+    on its own ball joint at the globe centre.
+    """
+    o = b.p["orbital_tissue"]
+    K, B, f = o["stiffness"].si, o["damping"].si, o["slow_compliance_fraction"].si
+    if f == 0:
+        _add_tissue_element(b, "orbital_tissue", K, B, joint="globe")
+        return
+    node = b.world.add_body(name="orbital_node", pos=[0, 0, 0])
+    node.explicitinertial = True
+    node.mass = 1e-4  # no translation dof: the mass only keeps the compiler's inertia checks quiet
+    node.inertia = [o["node_inertia"].si] * 3
+    node.add_joint(name="orbital_node", type=mujoco.mjtJoint.mjJNT_BALL)
+    node.add_site(name="orbital_node", pos=[0, 0, 0], size=[0.0002, 0, 0], group=3)
+    b.globe.add_site(name="globe_centre", pos=[0, 0, 0], size=[0.0002, 0, 0], group=3)
+    k_fast, k_slow = K / (1.0 - f), K / f
+    _add_tissue_element(b, "orbital_tissue", k_fast, B, site="globe_centre", refsite="orbital_node")
+    _add_tissue_element(b, "orbital_tissue_slow", k_slow, k_slow * o["slow_time_constant"].si, joint="orbital_node")
+
+
+def _add_cameras(spec: mujoco.MjSpec) -> None:
+    """Cameras look at the orbit centre from the temporal side ("lateral", the paper's Fig. 5 view)
+    and from front-temporal-above ("oblique")."""
     for cam, eye_pos in (("lateral", [-0.012, -0.085, 0.0]), ("oblique", [0.045, -0.055, 0.04])):
-        world.add_camera(name=cam, pos=eye_pos, quat=list(_look_at([-0.012, 0.0, 0.0], eye_pos)))
+        spec.worldbody.add_camera(name=cam, pos=eye_pos, quat=list(_look_at([-0.012, 0.0, 0.0], eye_pos)))
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
     spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
 
+
+def build_plant_model(params: PlantParams | None = None) -> PlantModel:
+    """Build and compile the plant from a validated parameter set (the default file if None)."""
+    p = params if params is not None else load_params()
+    spec = _new_spec(p)
+    b = _Build(spec, p, _add_globe(spec, p))
+    for m in MUSCLES:
+        (_add_layered_muscle if m in LAYERED_MUSCLES else _add_fixed_pulley_muscle)(b, m)
+    for m in LAYERED_MUSCLES:
+        _add_layer_coupling(b, m)
+    _add_orbital_tissue(b)
+    _add_cameras(spec)
     model = spec.compile()
     # actuators follow creation order: MUSCLES order with GL before OL = STRANDS order
     names = [model.actuator(i).name for i in range(8)]
     if names != list(STRANDS):
         raise RuntimeError(f"actuator order {names} differs from {STRANDS}")
-    return PlantModel(spec, model, p, tuple(strands), tuple(suspensions), frames)
+    return PlantModel(spec, model, p, tuple(b.strands), tuple(b.suspensions), b.frames)

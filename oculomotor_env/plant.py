@@ -93,9 +93,19 @@ class Plant:
         self._passive_k2 = np.array([s.passive_k2 for s in strands])
         self._passive_k2_gf = self._passive_k2 / GF
         self._passive_k2_gf_list, self._passive_slack_list = self._passive_k2_gf.tolist(), self._passive_slack.tolist()
+        self._damping_gf = np.array([s.damping for s in strands]) / GF
+        self._damping_gf_list = self._damping_gf.tolist()
         self._lopt = np.array([s.optimal_length for s in strands])
         self._lts = np.array([s.tendon_slack for s in strands])
         self._susp_tendon = np.array([m.tendon(n).id for n in SUSPENSIONS])
+        names = [m.tendon(i).name for i in range(m.ntendon)]
+        coupling = [names.index(f"{mu}_coupling") if f"{mu}_coupling" in names else -1 for mu in LAYERED_MUSCLES]
+        self._coupling_tendon = np.array([max(c, 0) for c in coupling])
+        self._coupling_on = np.array([c >= 0 for c in coupling], dtype=float)
+        ids = self._coupling_tendon
+        self._coupling_k_gf = m.tendon_stiffness[ids] / GF * self._coupling_on
+        self._coupling_c_gf = m.tendon_damping[ids] / GF * self._coupling_on
+        self._coupling_rest = m.tendon_lengthspring[ids, 0].copy()
         self._susp_k = np.array([s.stiffness for s in self.plant_model.suspensions])
         self._susp_rest = np.array([s.rest_length for s in self.plant_model.suspensions])
         self._pulley_site = np.array([m.site(f"{mu}_pulley").id for mu in LAYERED_MUSCLES])
@@ -330,19 +340,44 @@ class Plant:
         return stretch
 
     @property
+    def viscous_tension_g(self) -> np.ndarray:
+        """Viscous force of each strand (muscle viscosity x lengthening rate), grams-force (< 0 shortening)."""
+        return self._damping_gf * self.data.ten_velocity[self._strand_tendon]
+
+    @property
     def tension_g(self) -> np.ndarray:
-        """Total tension of each strand (active + passive), grams-force, in STRANDS order."""
+        """Total tension of each strand (active + passive elastic + viscous), grams-force, in STRANDS order."""
         d = self.data
         mujoco.mj_fwdActuation(self.model, d)  # the actuation stage is one substep behind after step()
-        return self._tension_from(d.ten_length[self._strand_tendon].tolist(), d.actuator_force[: self.n_strands].tolist())
+        ids = self._strand_tendon
+        return self._tension_from(d.ten_length[ids].tolist(), d.actuator_force[: self.n_strands].tolist(),
+                                  d.ten_velocity[ids].tolist())
 
-    def _tension_from(self, length: list, active_force: list) -> np.ndarray:
-        """Total tension (gf) from strand path lengths (m) and actuator forces (N, <= 0), as lists.
+    def _tension_from(self, length: list, active_force: list, velocity: list) -> np.ndarray:
+        """Total tension (gf) from strand path lengths (m), actuator forces (N, <= 0) and lengthening
+        rates (m/s), as lists.
 
         Plain Python on 8 numbers: cheaper than a chain of tiny numpy calls (the env's step uses it).
         """
-        return np.array([k * (x - s) * (x - s) * (x > s) - f * _INV_GF
-                         for k, x, s, f in zip(self._passive_k2_gf_list, length, self._passive_slack_list, active_force)])
+        return np.array([k * (x - s) * (x - s) * (x > s) - f * _INV_GF + b * v
+                         for k, x, s, f, b, v in zip(self._passive_k2_gf_list, length, self._passive_slack_list,
+                                                     active_force, self._damping_gf_list, velocity)])
+
+    @property
+    def coupling_tension_g(self) -> np.ndarray:
+        """Layer-coupling force of LR and MR (extra GL tension anterior of the tube), grams-force."""
+        d, ids = self.data, self._coupling_tendon
+        return self._coupling_k_gf * (d.ten_length[ids] - self._coupling_rest) + self._coupling_c_gf * d.ten_velocity[ids]
+
+    @property
+    def insertion_tension_g(self) -> np.ndarray:
+        """Tension at the scleral insertion of LR, MR, SR, IR, SO, IO, grams-force: the GL's tension
+        plus the layer coupling's for LR and MR (rigid tendons), the strand's for the others."""
+        t = self.tension_g
+        out = np.empty(len(MUSCLES))
+        out[:2] = t[[0, 2]] + self.coupling_tension_g
+        out[2:] = t[4:]
+        return out
 
     # ------------------------------------------------------------------ pulleys and suspensions
     @property

@@ -17,7 +17,7 @@ def test_model_info_lists_strands_suspensions_and_units(capsys):
         assert name in out
     for unit in ("gf", "mm", "gf/mm", "N m/rad", "L0/s"):
         assert unit in out
-    assert "nq=18 nv=17" in out
+    assert "nq=22 nv=20 nu=14 (8 strands + 6 orbital-tissue)" in out and "+ 2 layer couplings" in out
 
 
 def test_model_info_json(capsys):
@@ -34,7 +34,7 @@ def test_model_export(tmp_path, capsys):
     path = tmp_path / "sub" / "eye.xml"
     assert main(["model", "export", str(path)]) == 0
     m = mujoco.MjModel.from_xml_path(str(path))
-    assert m.nu == 11 and m.ntendon == 24
+    assert m.nu == 14 and m.ntendon == 26
 
 
 def test_simulate_prints_what_it_did(capsys):
@@ -56,7 +56,7 @@ def test_bad_arguments_give_clear_errors(tmp_path, capsys):
 def test_console_script_installed():
     r = subprocess.run([sys.executable, "-m", "oculomotor_env.cli", "model", "info", "--json"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert json.loads(r.stdout)["nv"] == 17
+    assert json.loads(r.stdout)["nv"] == 20
 
 
 def test_bench_quick_writes_every_figure(tmp_path):

@@ -12,7 +12,8 @@ README = (ROOT / "README.md").read_text()
 
 def test_readme_generated_blocks_are_current():
     generated = blocks(json.loads(RESULTS.read_text()))
-    assert set(generated) == {"params", "table1", "fails", "pretrained", "benchmark_saccade", "benchmark_fixation", "bench"}
+    assert set(generated) == {"params", "table1", "fails", "pretrained", "benchmark_saccade", "benchmark_fixation", "bench",
+                              "calibration"}
     assert not any(body.startswith("(missing") for body in generated.values())
     for name in generated:
         assert f"<!-- {name}:start -->" in README, name

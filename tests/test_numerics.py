@@ -1,4 +1,4 @@
-"""The default 0.5 ms implicitfast step against a 0.05 ms RK4 reference."""
+"""The default 0.5 ms implicitfast step against a 0.005 ms RK4 reference."""
 
 import mujoco
 import numpy as np
@@ -26,12 +26,19 @@ def _pulse_response(plant):
     return np.array(speed), np.array(pos)
 
 
+@pytest.fixture(scope="module")
+def rk4_reference():
+    # 5 us: RK4 is explicit, and the series node of the orbital tissue (small inertia, large
+    # damping) has a ~2 us time constant that needs |lambda h| < 2.8
+    fine = Plant(overrides={"simulation.integrator": "rk4", "simulation.timestep": 0.005})
+    return _pulse_response(fine)
+
+
 @pytest.mark.parametrize("integrator", ["implicitfast", "implicit"])
-def test_default_step_matches_fine_rk4(integrator):
+def test_default_step_matches_fine_rk4(integrator, rk4_reference):
     coarse = Plant(overrides={"simulation.integrator": integrator})
-    fine = Plant(overrides={"simulation.integrator": "rk4", "simulation.timestep": 0.05})
     v_c, x_c = _pulse_response(coarse)
-    v_f, x_f = _pulse_response(fine)
+    v_f, x_f = rk4_reference
     # tolerance: 3% of the peak speed and 0.3 deg of position, i.e. well below what separates
     # a 500 from a 520 deg/s saccade or a 0.5 deg success window
     assert v_c.max() == pytest.approx(v_f.max(), rel=0.03)

@@ -23,8 +23,9 @@ REFERENCE_MOMENT_ARMS = {
 
 def test_model_size(plant):
     m = plant.model
-    assert (m.nq, m.nv, m.na) == (18, 17, 8)  # ball (4/3) + 2 tubes x (3 + 2 x 2) slides; 8 activations
-    assert m.nu == 11  # 8 strands + 3 orbital-tissue axes
+    # ball (4/3) + 2 tubes x (3 + 2 x 2) slides + the orbital tissue's series node (ball); 8 activations
+    assert (m.nq, m.nv, m.na) == (22, 20, 8)
+    assert m.nu == 14  # 8 strands + 2 x 3 orbital-tissue axes (fast and slow Voigt elements)
     assert [m.actuator(i).name for i in range(8)] == list(STRANDS)
     assert len(SUSPENSIONS) == 16 and len(plant.suspension_force_g) == 16
 
@@ -129,19 +130,15 @@ def test_tension_in_grams_force(plant):
     assert s.max_force == pytest.approx(f0_gf * GF)
 
 
-def test_saccade_speed_headroom(plant):
-    """A maximal pulse (LR GL and OL at 1, MR off) exceeds 500 deg/s (human 30 deg main sequence)."""
-    base = np.full(8, 0.12)
-    plant.reset(innervation=base)
-    plant.step(2000)
-    pulse = base.copy()
-    pulse[:2], pulse[2:4] = 1.0, 0.0
-    plant.set_innervation(pulse)
-    peak = 0.0
-    for _ in range(160):
-        plant.step(1)
-        peak = max(peak, plant.eye_speed_deg_s)
-    assert peak > 500.0
+def test_maximal_pulse_within_the_human_saturation_band(plant):
+    """A maximal LR pulse (both layers at 1, all else 0) for 40 deg from 20 deg adduction peaks
+    within 450-650 deg/s (the calibration's target; Collewijn et al. 1988: 502 +/- 32 deg/s)."""
+    from agents.qp import QPController
+    from oculomotor_env.analysis.physiology import TARGETS, maximal_pulse
+
+    r = maximal_pulse(plant, QPController(plant))
+    assert TARGETS["pulse_peak_velocity_deg_s"].passes(r["peak_velocity_deg_s"]), r
+    assert r["time_to_amplitude_s"] is not None
 
 
 def test_innervation_bad_input(plant):

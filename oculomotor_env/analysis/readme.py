@@ -39,7 +39,22 @@ def blocks(results: dict | None = None) -> dict[str, str]:
     for task in ("saccade", "fixation"):
         out[f"benchmark_{task}"] = _table_lines(BENCHMARK / f"comparison_{task}" / "comparison.md")
     out["bench"] = _table_lines(BENCHMARK / "bench" / "bench.md", keep_text=True)
+    out["calibration"] = _first_table(ROOT / "docs" / "calibration" / "report.md")
     return out
+
+
+def _first_table(path: Path) -> str:
+    """The first markdown table of a generated file."""
+    if not path.exists():
+        return f"(missing: {path.relative_to(ROOT)})"
+    rows, started = [], False
+    for ln in path.read_text().splitlines():
+        if ln.startswith("|"):
+            rows.append(ln)
+            started = True
+        elif started:
+            break
+    return "\n".join(rows)
 
 
 BENCHMARK = ROOT / "docs" / "benchmark"

@@ -57,6 +57,8 @@ class Snapshot:
     pulley_to_insertion_mm: np.ndarray
     paths_mm: dict
     horizontal_torque_gmm: np.ndarray  # per strand, abducting > 0, gf mm
+    insertion_position_mm: np.ndarray | None = None  # (6, 3), head frame
+    insertion_tension_g: np.ndarray | None = None  # (6,) LR, MR (GL + layer coupling), SR, IR, SO, IO
 
     @classmethod
     def of(cls, plant: Plant, with_paths: bool = False) -> "Snapshot":
@@ -66,7 +68,7 @@ class Snapshot:
         torque = -plant.moment_arms_mm()[:, 2] * plant.tension_g  # -z is abduction
         return cls(plant.fick_deg, plant.torsion_deg, plant.eye_speed_deg_s, plant.innervation, plant.tension_g,
                    plant.suspension_force_g, plant.pulley_position_mm.copy(), plant.pulley_to_insertion_mm.copy(), paths,
-                   torque)
+                   torque, plant.insertion_position_mm.copy(), plant.insertion_tension_g)
 
 
 def strand_path_mm(plant: Plant, strand: str, arc_points: int = 12) -> np.ndarray:
@@ -134,6 +136,7 @@ def fixation_sweep(plant, controller, positions, duration=0.3, progress: Callabl
         if progress:
             progress()
     T = np.array([r.tension_g for r in rows])
+    Ti = np.array([r.insertion_tension_g for r in rows])
     S = np.array([r.suspension_force_g for r in rows])
     A = np.array([r.innervation for r in rows])
     return {
@@ -141,14 +144,17 @@ def fixation_sweep(plant, controller, positions, duration=0.3, progress: Callabl
         "reached_deg": [float(r.fick_deg[0]) for r in rows],
         "innervation": {n: A[:, i].tolist() for i, n in enumerate(STRANDS)},
         "tension_g": {
-            "LR_GL": T[:, 0].tolist(), "LR_OL": T[:, 1].tolist(), "LR_insertion": T[:, 0].tolist(),
-            "MR_GL": T[:, 2].tolist(), "MR_OL": T[:, 3].tolist(), "MR_insertion": T[:, 2].tolist(),
+            "LR_GL": T[:, 0].tolist(), "LR_OL": T[:, 1].tolist(), "LR_insertion": Ti[:, 0].tolist(),
+            "MR_GL": T[:, 2].tolist(), "MR_OL": T[:, 3].tolist(), "MR_insertion": Ti[:, 1].tolist(),
             **{n: T[:, i].tolist() for i, n in enumerate(STRANDS) if n not in ("LR_GL", "LR_OL", "MR_GL", "MR_OL")},
         },
         "suspension_force_g": {n: S[:, i].tolist() for i, n in enumerate(suspensions)},
         "horizontal_torque_gmm": {n: [float(r.horizontal_torque_gmm[i]) for r in rows] for i, n in enumerate(STRANDS)},
         "pulley_to_insertion_mm": {"LR": [float(r.pulley_to_insertion_mm[0]) for r in rows],
                                    "MR": [float(r.pulley_to_insertion_mm[1]) for r in rows]},
+        # anteroposterior (x) positions of each pulley and its insertion, mm: the APH's coordination
+        "ap_mm": {m: {"pulley": [float(r.pulley_position_mm[i, 0]) for r in rows],
+                      "insertion": [float(r.insertion_position_mm[i, 0]) for r in rows]} for i, m in enumerate(("LR", "MR"))},
     }
 
 
@@ -158,7 +164,7 @@ def saccade(plant, controller, amplitude=30.0, pre=0.15, post=0.25, progress: Ca
     goal = controller.saccade((amplitude, 0.0))
     t0 = plant.time
     n = int(round((goal.duration + post) / controller.control_interval))
-    t, pos, vel, inn, ten = [], [], [], [], []
+    t, pos, vel, inn, ten, ins = [], [], [], [], [], []
 
     def record():
         t.append((plant.time - t0) * 1e3)
@@ -166,6 +172,7 @@ def saccade(plant, controller, amplitude=30.0, pre=0.15, post=0.25, progress: Ca
         vel.append(plant.angular_velocity_deg_s @ _horizontal_axis())
         inn.append(plant.innervation)
         ten.append(plant.tension_g)
+        ins.append(plant.insertion_tension_g[:2])
 
     record()
     for k in range(n):
@@ -173,7 +180,7 @@ def saccade(plant, controller, amplitude=30.0, pre=0.15, post=0.25, progress: Ca
         record()
         if progress and k % 10 == 0:
             progress()
-    pos, vel, inn, ten = map(np.asarray, (pos, vel, inn, ten))
+    pos, vel, inn, ten, ins = map(np.asarray, (pos, vel, inn, ten, ins))
     speed = np.abs(vel)
     moving = np.flatnonzero(speed >= controller.saccade_speed)
     onset, offset = (int(moving[0]), int(moving[-1])) if len(moving) else (0, 0)
@@ -183,6 +190,7 @@ def saccade(plant, controller, amplitude=30.0, pre=0.15, post=0.25, progress: Ca
         "velocity_deg_s": vel.tolist(),
         "innervation": {s: inn[:, i].tolist() for i, s in enumerate(STRANDS)},
         "tension_g": {s: ten[:, i].tolist() for i, s in enumerate(STRANDS)},
+        "insertion_tension_g": {"LR": ins[:, 0].tolist(), "MR": ins[:, 1].tolist()},
         "peak_velocity_deg_s": float(speed.max()),
         "duration_ms": float(t[offset] - t[onset]) if len(moving) else 0.0,
         "onset_index": onset,
@@ -369,7 +377,7 @@ def _plots(results: dict, shots: dict, out: Path) -> list[str]:
         on_x = 30 if m == "LR" else -30  # field of action: abduction for LR, adduction for MR
         for x, (lo, hi), lab in ((on_x, (20, 32), "Collins 1975 target"), (-on_x, (7, 14), None)):
             ax.plot([x, x], [lo, hi], color="tab:green", lw=6, alpha=0.35, solid_capstyle="butt", label=lab)
-        ax.set_title(f"{m} tensions (insertional force = GL tension: rigid tendon)")
+        ax.set_title(f"{m} tensions (insertional force = GL + layer coupling)")
         ax.set_ylabel("tension (gf)")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)

@@ -97,8 +97,10 @@ def tune(out_dir: str | Path, grid: dict | None = None, params=None, progress: b
     return result
 
 
-def write_params(overrides: dict, src: str | Path, dst: str | Path, note: str) -> Path:
-    """Copy a parameter TOML, replacing the values (and sources) of ``overrides`` in place."""
+def write_params(overrides: dict, src: str | Path, dst: str | Path, note: str | dict, status: str | None = None) -> Path:
+    """Copy a parameter TOML, replacing the values (and sources, and statuses if given) of
+    ``overrides`` in place; comments and layout are kept. ``note``: the new source, one for all
+    or ``{path: source}``."""
     text = Path(src).read_text()
     section = None
     lines = []
@@ -109,9 +111,12 @@ def write_params(overrides: dict, src: str | Path, dst: str | Path, note: str) -
         key = re.match(r"(\w+)\s*=\s*\{", line)
         if key and section and f"{section}.{key.group(1)}" in overrides:
             v = overrides[f"{section}.{key.group(1)}"]
-            value = "[" + ", ".join(f"{float(x):g}" for x in v) + "]" if isinstance(v, (list, tuple)) else f"{float(v):g}"
+            value = "[" + ", ".join(f"{float(x):.6g}" for x in v) + "]" if isinstance(v, (list, tuple)) else f"{float(v):.6g}"
             line = re.sub(r"value = (\[[^\]]*\]|[^,]+),", f"value = {value},", line, count=1)
-            line = re.sub(r'source = "[^"]*"', f'source = "{note}"', line, count=1)
+            text_note = note[f"{section}.{key.group(1)}"] if isinstance(note, dict) else note
+            line = re.sub(r'source = "[^"]*"', f'source = "{text_note}"', line, count=1)
+            if status:
+                line = re.sub(r'status = "[^"]*"', f'status = "{status}"', line, count=1)
         lines.append(line)
     dst = Path(dst)
     tmp = dst.with_name(dst.name + ".tmp")

@@ -385,6 +385,7 @@ class OculomotorEnv(gym.Env):
         self._cat_q = starts["qpos"] + pl._ball_qpos
         # for the batched env: strand lengths, active forces and the pulley/insertion sites in ``cat``
         self._cat_len = starts["ten_length"] + strands
+        self._cat_vel = starts["ten_velocity"] + strands
         self._cat_force = slice(starts["actuator_force"], starts["actuator_force"] + 8)
         self._cat_warning = slice(starts["warning"], starts["warning"] + sources["warning"].size)
         self._cat_p2i = starts["site_xpos"] + (3 * (self._ix_p2i[:, None] - s0) + np.arange(3)).ravel()
@@ -418,7 +419,7 @@ class OculomotorEnv(gym.Env):
     def _tension(self) -> np.ndarray:
         """Strand tensions (gf) from the last observation's gather (Plant's formula, same numbers)."""
         cat = self._cat
-        return self.plant._tension_from(cat[self._cat_len].tolist(), cat[self._cat_force].tolist())
+        return self.plant._tension_from(cat[self._cat_len].tolist(), cat[self._cat_force].tolist(), cat[self._cat_vel].tolist())
 
     @staticmethod
     def _as_dict(flat: np.ndarray) -> dict:

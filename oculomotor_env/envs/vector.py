@@ -104,7 +104,7 @@ class OculomotorVectorEnv(gym.vector.VectorEnv):
         self._n_substeps = e0.n_substeps
         self._has_act = e0._has_act
         pl = e0.plant
-        self._k2, self._slack = pl._passive_k2_gf, pl._passive_slack
+        self._k2, self._slack, self._visc = pl._passive_k2_gf, pl._passive_slack, pl._damping_gf
         self._pulley_weight = e0.weights["pulley"]
         self._pulley_ref = e0._pulley_ref
         self._pool = ThreadPoolExecutor(self.num_threads, thread_name_prefix="oculomotor") if self.num_threads > 1 else None
@@ -304,7 +304,8 @@ class OculomotorVectorEnv(gym.vector.VectorEnv):
         # step infos, batched (Gymnasium's vector info format: arrays plus "_key" masks); the
         # tension is Plant._tension_from written for arrays (same operations, same order)
         length = cat[:, e0._cat_len]
-        tension = self._k2 * (length - self._slack) * (length - self._slack) * (length > self._slack) - cat[:, e0._cat_force] * _INV_GF
+        tension = (self._k2 * (length - self._slack) * (length - self._slack) * (length > self._slack)
+                   - cat[:, e0._cat_force] * _INV_GF + self._visc * cat[:, e0._cat_vel])
         infos = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
         infos.update(
             gaze_error_deg=err, eye_speed_deg_s=speed, torsion_deg=torsion,

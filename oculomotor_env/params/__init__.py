@@ -32,7 +32,7 @@ __all__ = [
 
 MUSCLES = ("LR", "MR", "SR", "IR", "SO", "IO")
 LAYERED_MUSCLES = ("LR", "MR")
-STATUSES = ("read", "read-secondary", "derived", "estimate", "model-output")
+STATUSES = ("read", "read-secondary", "derived", "estimate", "fitted", "model-output")
 
 # unit label -> factor to SI
 _SI = {
@@ -47,6 +47,7 @@ _SI = {
     "N m s/rad": 1.0,
     "L0": 1.0,
     "L0/s": 1.0,
+    "s": 1.0,
     "-": 1.0,
 }
 
@@ -75,7 +76,7 @@ _NONNEG = dict(lo=0.0)
 
 _SCHEMA: dict[str, dict[str, _Spec]] = {
     "simulation": {
-        "timestep": _Spec("ms", lo=0.01, hi=0.5),
+        "timestep": _Spec("ms", lo=0.001, hi=0.5),
         "integrator": _Spec("-", kind="choice", choices=("implicitfast", "implicit", "rk4", "euler")),
     },
     "globe": {
@@ -86,6 +87,9 @@ _SCHEMA: dict[str, dict[str, _Spec]] = {
     "orbital_tissue": {
         "stiffness": _Spec("N m/rad", kind="vec3", **_NONNEG, hi=1.0),
         "damping": _Spec("N m s/rad", kind="vec3", **_NONNEG, hi=1.0),
+        "slow_compliance_fraction": _Spec("-", lo=0.0, hi=0.9),
+        "slow_time_constant": _Spec("ms", **_POS, hi=60000.0),
+        "node_inertia": _Spec("kg m^2", **_POS, hi=1e-4),
     },
     "activation": {
         "dynamics": _Spec("-", kind="choice", choices=("linear", "muscle", "none")),
@@ -100,10 +104,14 @@ _SCHEMA: dict[str, dict[str, _Spec]] = {
         "vmax_scale": _Spec("-", lo=0.0, lo_open=True, hi=20.0),
         "passive_slack": _Spec("L0", lo=0.0, hi=2.0),
         "passive_one_force": _Spec("L0", lo=0.0, lo_open=True, hi=5.0),
+        "passive_damping": _Spec("s", **_NONNEG, hi=1.0),
     },
     "layers": {
         "ol_force_fraction": _Spec("-", lo=0.0, lo_open=True, hi=0.95),
         "ol_primary_length": _Spec("L0", lo=0.3, hi=1.7),
+        "vertical_rectus_ol_fraction": _Spec("-", **_NONNEG, hi=0.95),
+        "coupling_stiffness": _Spec("gf/mm", **_NONNEG, hi=100.0),
+        "coupling_damping": _Spec("N s/m", **_NONNEG, hi=10.0),
     },
 }
 _MUSCLE_SCHEMA = {

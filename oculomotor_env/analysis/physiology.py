@@ -1,0 +1,387 @@
+"""The plant's mechanics against human data: stated targets, the measurements behind them, scores.
+
+Every target below is fixed before any fitting, with its source in
+``shared/reference/physiology_targets.json`` (Robinson 1964, Sklavos et al. 2006, Collewijn et
+al. 1988, Simonsz et al. 1986, Collins et al. 1975, Demer 2003), and is never moved afterwards.
+``TARGETS[name].objective`` says whether ``oculomotor calibrate`` fits it; the others are
+validation: reported, never fitted.
+
+Each measurement is a plain function of a :class:`~oculomotor_env.plant.Plant` (and the paper's
+QP controller where the target is about its behaviour) that returns numbers; each target is a
+function of those numbers, so a target can be checked on synthetic values (tests/test_physiology.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import mujoco
+import numpy as np
+
+from oculomotor_env.model import STRANDS
+from oculomotor_env.plant import Plant
+from oculomotor_env.units import GF
+
+__all__ = ["Target", "TARGETS", "measure", "score", "check_all", "objective_value"]
+
+_R2D = 180.0 / math.pi
+_LR_GL, _LR_OL, _MR_GL, _MR_OL = (STRANDS.index(n) for n in ("LR_GL", "LR_OL", "MR_GL", "MR_OL"))
+
+
+@dataclass(frozen=True)
+class Target:
+    """A stated check: ``lo <= value <= hi`` (either bound may be None), with unit and source."""
+
+    name: str
+    description: str
+    lo: float | None
+    hi: float | None
+    unit: str
+    source: str
+    objective: bool  # fitted by ``oculomotor calibrate`` (True) or validation only (False)
+
+    def passes(self, value: float | None) -> bool:
+        if value is None or not np.isfinite(value):
+            return False
+        return (self.lo is None or value >= self.lo) and (self.hi is None or value <= self.hi)
+
+    def residual(self, value: float | None) -> float:
+        """Distance outside [lo, hi] in units of the band's width (or of the bound's size), 0 inside.
+
+        A missing or non-finite value scores 10 (a failed measurement is worse than any miss).
+        """
+        if value is None or not np.isfinite(value):
+            return 10.0
+        scale = (self.hi - self.lo) if self.lo is not None and self.hi is not None else abs(self.lo if self.lo is not None else self.hi) or 1.0
+        if self.lo is not None and value < self.lo:
+            return min((self.lo - value) / scale, 10.0)
+        if self.hi is not None and value > self.hi:
+            return min((value - self.hi) / scale, 10.0)
+        return 0.0
+
+    def describe(self) -> str:
+        if self.lo is not None and self.hi is not None:
+            return f"{self.lo:g}-{self.hi:g} {self.unit}"
+        if self.lo is not None:
+            return f">= {self.lo:g} {self.unit}"
+        return f"<= {self.hi:g} {self.unit}"
+
+
+SRC_ROBINSON = "Robinson 1964 (heavily overdamped, ~1 c/s corner, tau ~0.16 s): physiology_targets plant_dynamics"
+SRC_SKLAVOS = "Sklavos et al. 2006 (slow elements carry ~30% of compliance; return takes 1-2 s after a short hold)"
+SRC_COLLEWIJN = "Collewijn et al. 1988: peak velocity 502 +/- 32 deg/s for saccades >= 40 deg (physiology_targets saccade_capability)"
+SRC_SIMONSZ = "Simonsz et al. 1986: 0.52-1.26 g/deg, awake, muscles attached (physiology_targets static_stiffness)"
+SRC_COLLINS = "Collins, O'Meara & Scott 1975 (physiology_targets muscle_tension)"
+SRC_DEMER = "Demer 2003 coordinated control postulate (pulleys move as far anteroposteriorly as their insertions)"
+
+# Tolerances: the issue's (#11), stated before fitting; "no overshoot" and "about 15 deg" are
+# given numbers here: 0.1 deg (the reproduction's final-error scale) and 5-25 deg.
+TARGETS: dict[str, Target] = {t.name: t for t in (
+    Target("release_overshoot_deg", "passive release from 20 deg: overshoot past rest", None, 0.1, "deg", SRC_ROBINSON, True),
+    Target("release_time_constant_s", "passive release from 20 deg: 1/e time", 0.12, 0.30, "s", SRC_ROBINSON, True),
+    Target("release_residual_0p5s", "passive release from 20 deg: fraction left at 0.5 s", 0.05, None, "-", SRC_SKLAVOS, True),
+    Target("pulse_peak_velocity_deg_s", "maximal LR pulse, 40 deg from 20 deg adduction: peak velocity", 450.0, 650.0, "deg/s",
+           SRC_COLLEWIJN, True),
+    Target("catapult_ratio", "co-contraction-then-release and random bang-bang: peak velocity / maximal pulse's", None, 1.15,
+           "-", "Robinson 1964 (overdamped: no stored-energy catapult); the issue's 1.15", True),
+    Target("static_stiffness_g_per_deg", "static horizontal stiffness, settled primary fixation", 0.52, 1.26, "g/deg",
+           SRC_SIMONSZ, True),
+    Target("saccade_agonist_increment_g", "QP 30 deg saccade: LR insertional force rise above fixation during the main course",
+           15.0, 25.0, "g", SRC_COLLINS, True),
+    Target("saccade_antagonist_peak_g", "QP 30 deg saccade: MR insertional force peak above its level before and after",
+           0.5, None, "g", SRC_COLLINS + "; the paper's Fig. 4", True),
+    Target("saccade_antagonist_innervation", "QP 30 deg saccade: MR innervation during the main course", None, 0.01, "-",
+           "Scott & Collins 1973; the paper's Fig. 4", False),
+    Target("collins_minimum_g_LR", "QP fixation: LR insertional force minimum", 8.0, 12.0, "g", SRC_COLLINS, False),
+    Target("collins_minimum_g_MR", "QP fixation: MR insertional force minimum", 8.0, 12.0, "g", SRC_COLLINS, False),
+    Target("collins_minimum_at_deg_LR", "QP fixation: LR minimum, deg outside its field of action", 5.0, 25.0, "deg",
+           SRC_COLLINS + " (about 15 deg)", False),
+    Target("collins_minimum_at_deg_MR", "QP fixation: MR minimum, deg outside its field of action", 5.0, 25.0, "deg",
+           SRC_COLLINS + " (about 15 deg)", False),
+    Target("collins_on30_g_LR", "QP fixation: LR insertional force at 30 deg abduction", 20.0, 32.0, "g",
+           SRC_COLLINS + "; the paper's Fig. 3 (25 g)", False),
+    Target("collins_on30_g_MR", "QP fixation: MR insertional force at 30 deg adduction", 20.0, 32.0, "g",
+           SRC_COLLINS + "; the paper's Fig. 3 (25 g)", False),
+    Target("collins_parabola_LR", "QP fixation: LR force parabolic (SSE linear / SSE quadratic)", 2.0, None, "-", SRC_COLLINS, False),
+    Target("collins_parabola_MR", "QP fixation: MR force parabolic (SSE linear / SSE quadratic)", 2.0, None, "-", SRC_COLLINS, False),
+    Target("aph_slope_LR", "constrained QP, -30..30 deg: LR pulley AP travel / insertion AP travel", 0.5, None, "-", SRC_DEMER, False),
+    Target("aph_slope_MR", "constrained QP, -30..30 deg: MR pulley AP travel / insertion AP travel", 0.5, None, "-", SRC_DEMER, False),
+)}
+
+
+# ------------------------------------------------------------------------------ helpers
+def horizontal_deg(plant: Plant) -> float:
+    return float(plant.fick_deg[0])
+
+
+def horizontal_velocity_deg_s(plant: Plant) -> float:
+    """Abducting angular velocity (deg/s), head frame."""
+    return float(-plant.angular_velocity_deg_s[2])
+
+
+def settle(plant: Plant, controller, gaze_deg, qp_s: float = 0.2, hold_s: float = 1.5) -> np.ndarray:
+    """Fixate with the QP for ``qp_s``, then hold its innervation fixed for ``hold_s`` (the slow
+    tissue relaxes): a settled fixation. Returns the held innervation."""
+    plant.reset(gaze_deg=gaze_deg)
+    controller.fixate(gaze_deg)
+    for _ in range(int(round(qp_s / controller.control_interval))):
+        controller.step()
+    held = plant.innervation
+    plant.step(int(round(hold_s / plant.dt)))
+    return held
+
+
+def _run(plant: Plant, seconds: float, record: Callable[[], float]) -> np.ndarray:
+    n = int(round(seconds / plant.dt))
+    out = np.empty(n + 1)
+    out[0] = record()
+    for k in range(n):
+        plant.step(1)
+        out[k + 1] = record()
+    return out
+
+
+# ------------------------------------------------------------------------------ measurements
+def passive_release(plant: Plant, controller, start_deg: float = 20.0, duration: float = 1.0) -> dict:
+    """Settled fixation at ``start_deg`` abduction, then every innervation to 0."""
+    plant.reset()  # the passive rest position: zero innervation, long enough to settle
+    plant.step(int(round(3.0 / plant.dt)))
+    rest = horizontal_deg(plant)
+    settle(plant, controller, (start_deg, 0.0))
+    plant.set_innervation(np.zeros(8))
+    pos = _run(plant, duration, lambda: horizontal_deg(plant)) - rest
+    t = np.arange(len(pos)) * plant.dt
+    d0 = pos[0]
+    below = np.flatnonzero(pos * np.sign(d0) <= abs(d0) / math.e)
+    tau = float(t[below[0]]) if len(below) else float("inf")
+    i_half = int(round(0.5 / plant.dt))
+    return {
+        "rest_deg": rest,
+        "start_displacement_deg": float(d0),
+        "time_constant_s": tau,
+        "residual_0p5s": float(pos[i_half] / d0),
+        "overshoot_deg": float(max(0.0, -np.min(pos * np.sign(d0)))),
+        "left_at_10ms_deg": float(pos[int(round(0.01 / plant.dt))]),
+        "left_at_100ms_deg": float(pos[int(round(0.1 / plant.dt))]),
+        "t_s": t[::10].tolist(),
+        "position_deg": pos[::10].tolist(),
+    }
+
+
+def maximal_pulse(plant: Plant, controller, start_deg: float = -20.0, amplitude: float = 40.0, limit_s: float = 0.3) -> dict:
+    """From a settled fixation at ``start_deg`` (adducted: LR's OFF direction): LR_GL and LR_OL
+    at 1, all else 0, until the eye has turned ``amplitude`` deg; the peak velocity."""
+    settle(plant, controller, (start_deg, 0.0))
+    pulse = np.zeros(8)
+    pulse[[_LR_GL, _LR_OL]] = 1.0
+    plant.set_innervation(pulse)
+    peak, t = 0.0, 0.0
+    x0 = horizontal_deg(plant)
+    while t < limit_s:
+        plant.step(1)
+        t += plant.dt
+        peak = max(peak, horizontal_velocity_deg_s(plant))
+        if horizontal_deg(plant) - x0 >= amplitude:
+            break
+    return {"peak_velocity_deg_s": peak, "time_to_amplitude_s": t if t < limit_s else None}
+
+
+def _bang_bang_controls(rng: np.random.Generator, n_seq: int, n_steps: int, dt: float, nu: int) -> np.ndarray:
+    """Random bang-bang innervation: every strand switches between 0 and 1 at random times
+    (intervals 10-150 ms), held in each interval."""
+    ctrl = np.zeros((n_seq, n_steps, nu))
+    for s in range(n_seq):
+        for j in range(8):
+            k, level = 0, float(rng.integers(2))
+            while k < n_steps:
+                run = int(rng.uniform(0.01, 0.15) / dt)
+                ctrl[s, k : k + run, j] = level
+                k += run
+                level = 1.0 - level
+    return ctrl
+
+
+def _cocontraction_controls(n_steps: int, dt: float, nu: int) -> np.ndarray:
+    """LR and MR both layers at c in {0.5, 1}, then one of the two released (both orders)."""
+    seqs = []
+    k_release = int(0.3 / dt)
+    for c in (0.5, 1.0):
+        for released in ((_MR_GL, _MR_OL), (_LR_GL, _LR_OL)):
+            u = np.zeros((n_steps, nu))
+            u[:, [_LR_GL, _LR_OL, _MR_GL, _MR_OL]] = c
+            u[k_release:, list(released)] = 0.0
+            seqs.append(u)
+    return np.asarray(seqs)
+
+
+def peak_speeds(plant: Plant, controls: np.ndarray, horizontal: bool = False) -> np.ndarray:
+    """Peak globe speed (deg/s; with ``horizontal``, of its horizontal component only) of each
+    control sequence from a settled primary rest, by ``mujoco.rollout`` (C, all sequences in
+    one call)."""
+    from mujoco import rollout
+
+    plant.reset()
+    plant.step(int(round(1.0 / plant.dt)))
+    m = plant.model
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, plant.data, x0, spec)
+    state, _ = rollout.rollout(m, mujoco.MjData(m), np.repeat(x0[None], len(controls), axis=0), controls,
+                               nstep=controls.shape[1])
+    # state layout (mjSTATE_FULLPHYSICS): time, qpos, qvel, act, ...
+    qv0 = 1 + m.nq + plant._ball_dof
+    w = state[:, :, qv0 : qv0 + 3]  # local frame; small eccentricities make z about horizontal
+    if horizontal:
+        return np.abs(w[:, :, 2]).max(axis=1) * _R2D
+    return np.linalg.norm(w, axis=2).max(axis=1) * _R2D
+
+
+def catapult(plant: Plant, pulse_peak: float, n_random: int = 1000, seed: int = 0, duration: float = 0.6) -> dict:
+    """Peak velocity over co-contraction-then-release and ``n_random`` random bang-bang
+    sequences, against the maximal pulse's."""
+    n_steps = int(round(duration / plant.dt))
+    nu = plant.model.nu
+    co = peak_speeds(plant, _cocontraction_controls(n_steps, plant.dt, nu))
+    rng = np.random.default_rng(seed)
+    bb_u = _bang_bang_controls(rng, n_random, n_steps, plant.dt, nu) if n_random else None
+    bb = peak_speeds(plant, bb_u) if n_random else np.zeros(0)
+    peak = float(max(co.max(), bb.max() if len(bb) else 0.0))
+    out = {"cocontraction_peak_deg_s": float(co.max()), "bang_bang_peak_deg_s": float(bb.max()) if len(bb) else None,
+           "n_random": n_random, "peak_deg_s": peak, "ratio": peak / pulse_peak if pulse_peak > 0 else float("inf"),
+           "cocontraction_ratio": float(co.max()) / pulse_peak if pulse_peak > 0 else float("inf")}
+    if n_random:  # diagnostics: the horizontal component alone, and the median sequence
+        out["bang_bang_horizontal_peak_deg_s"] = float(peak_speeds(plant, bb_u, horizontal=True).max())
+        out["bang_bang_median_peak_deg_s"] = float(np.median(bb))
+    return out
+
+
+def static_stiffness(plant: Plant, controller, force_g: float = 5.0, hold_s: float = 4.0) -> dict:
+    """Settled primary fixation, innervation held; a horizontal force ``force_g`` at the globe
+    surface, each way, until the slow tissue has relaxed: force per degree of displacement."""
+    held = settle(plant, controller, (0.0, 0.0))
+    base_state = plant.get_state()
+    x0 = horizontal_deg(plant)
+    globe = plant._globe_body
+    radius = plant.params.get("globe.radius").si
+    torque = force_g * GF * radius
+    disp = []
+    for sign in (1.0, -1.0):
+        plant.set_state(base_state)
+        plant.set_innervation(held)
+        plant.data.xfrc_applied[globe, 5] = -sign * torque  # -z torque abducts
+        plant.step(int(round(hold_s / plant.dt)))
+        disp.append(sign * (horizontal_deg(plant) - x0))
+        plant.data.xfrc_applied[globe, :] = 0.0
+    plant.set_state(base_state)
+    mean_disp = float(np.mean(disp))
+    return {"force_g": force_g, "displacement_deg": disp, "stiffness_g_per_deg": force_g / mean_disp if mean_disp > 0 else float("inf")}
+
+
+def qp_saccade(plant: Plant, controller, amplitude: float = 30.0) -> dict:
+    """The paper's 30 deg saccade under the QP: agonist increment, antagonist peak and innervation."""
+    from oculomotor_env.analysis.reproduce import saccade
+
+    sc = saccade(plant, controller, amplitude=amplitude)
+    ins = {k: np.asarray(v) for k, v in sc["insertion_tension_g"].items()}  # Collins measured at the tendon
+    A = {k: np.asarray(v) for k, v in sc["innervation"].items()}
+    on, off = sc["onset_index"], sc["offset_index"]
+    if off <= on:
+        return {"agonist_increment_g": None, "antagonist_peak_g": None, "antagonist_innervation": None, **_sc_summary(sc)}
+    lr = ins["LR"]
+    mr = ins["MR"]
+    before = float(mr[: max(on, 1)].mean())
+    after = float(mr[-1])
+    return {
+        "agonist_increment_g": float(lr[on : off + 1].max() - lr[: max(on, 1)].mean()),
+        "antagonist_peak_g": float(mr[on : off + 1].max() - max(before, after)),
+        "antagonist_innervation": float(max(A["MR_GL"][on : off + 1].max(), A["MR_OL"][on : off + 1].max())),
+        **_sc_summary(sc),
+    }
+
+
+def _sc_summary(sc: dict) -> dict:
+    return {k: sc[k] for k in ("peak_velocity_deg_s", "duration_ms", "final_error_deg", "overshoot_deg")}
+
+
+def _fit_gain(x, y) -> float:
+    x, y = np.asarray(x), np.asarray(y)
+    sse = [float(np.sum((np.polyval(np.polyfit(x, y, d), x) - y) ** 2)) for d in (1, 2)]
+    return sse[0] / max(sse[1], 1e-12)
+
+
+def fixation_targets(fixation: dict) -> dict:
+    """Collins tensions and the APH slope from a reproduction fixation sweep
+    (:func:`oculomotor_env.analysis.reproduce.fixation_sweep`, with AP positions)."""
+    from scipy import stats
+
+    pos = np.asarray(fixation["positions_deg"])
+    out = {}
+    for m, on_sign in (("LR", 1.0), ("MR", -1.0)):
+        ins = np.asarray(fixation["tension_g"][f"{m}_insertion"])
+        i_min = int(np.argmin(ins))
+        out[f"collins_minimum_g_{m}"] = float(ins[i_min])
+        out[f"collins_minimum_at_deg_{m}"] = float(-on_sign * pos[i_min])  # deg outside the field of action
+        on30 = np.flatnonzero(np.isclose(pos, 30.0 * on_sign))
+        out[f"collins_on30_g_{m}"] = float(ins[on30[0]]) if len(on30) else None
+        out[f"collins_parabola_{m}"] = _fit_gain(pos, ins)
+        ap = fixation.get("ap_mm")
+        if ap:
+            fit = stats.linregress(ap[m]["insertion"], ap[m]["pulley"])
+            out[f"aph_slope_{m}"] = float(fit.slope)
+    return out
+
+
+# ------------------------------------------------------------------------------ all together
+def measure(plant: Plant, controller=None, *, n_random: int = 1000, seed: int = 0) -> dict:
+    """Every objective measurement (the fixation-sweep targets come from :func:`fixation_targets`)."""
+    if controller is None:
+        from agents.qp import QPController
+
+        controller = QPController(plant)
+    rel = passive_release(plant, controller)
+    pulse = maximal_pulse(plant, controller)
+    cat = catapult(plant, pulse["peak_velocity_deg_s"], n_random=n_random, seed=seed)
+    stiff = static_stiffness(plant, controller)
+    sac = qp_saccade(plant, controller)
+    return {"release": rel, "pulse": pulse, "catapult": cat, "stiffness": stiff, "saccade": sac}
+
+
+def values_of(measured: dict) -> dict:
+    """Target name -> measured value, from :func:`measure` (and optionally fixation targets)."""
+    rel, sac = measured["release"], measured["saccade"]
+    v = {
+        "release_overshoot_deg": rel["overshoot_deg"],
+        "release_time_constant_s": rel["time_constant_s"],
+        "release_residual_0p5s": rel["residual_0p5s"],
+        "pulse_peak_velocity_deg_s": measured["pulse"]["peak_velocity_deg_s"],
+        "catapult_ratio": measured["catapult"]["ratio"],
+        "static_stiffness_g_per_deg": measured["stiffness"]["stiffness_g_per_deg"],
+        "saccade_agonist_increment_g": sac["agonist_increment_g"],
+        "saccade_antagonist_peak_g": sac["antagonist_peak_g"],
+        "saccade_antagonist_innervation": sac["antagonist_innervation"],
+    }
+    v.update(measured.get("fixation_targets", {}))
+    return v
+
+
+def check_all(values: dict) -> list[dict]:
+    """One row per target: value, target band, pass, residual, objective or validation."""
+    rows = []
+    for name, t in TARGETS.items():
+        value = values.get(name)
+        rows.append({"name": name, "description": t.description, "value": value, "target": t.describe(),
+                     "pass": t.passes(value), "residual": t.residual(value), "role": "objective" if t.objective else "validation",
+                     "source": t.source})
+    return rows
+
+
+def objective_value(values: dict) -> float:
+    """Sum of squared normalised residuals of the objective targets."""
+    return float(sum(t.residual(values.get(n)) ** 2 for n, t in TARGETS.items() if t.objective))
+
+
+def score(values: dict) -> dict:
+    """Residual per objective target (for sensitivities)."""
+    return {n: t.residual(values.get(n)) for n, t in TARGETS.items() if t.objective}

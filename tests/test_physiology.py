@@ -1,0 +1,106 @@
+"""Every physiology target is a function that passes a synthetic pass and fails a synthetic fail;
+the measurements behind them on cases whose answer is known."""
+
+import json
+
+import numpy as np
+import pytest
+
+from oculomotor_env.analysis import physiology as ph
+
+# a value inside and one outside every target's band
+SYNTHETIC = {
+    "release_overshoot_deg": (0.0, 0.5),
+    "release_time_constant_s": (0.16, 0.03),
+    "release_residual_0p5s": (0.2, 0.01),
+    "pulse_peak_velocity_deg_s": (520.0, 930.0),
+    "catapult_ratio": (1.05, 1.5),
+    "static_stiffness_g_per_deg": (0.84, 2.0),
+    "saccade_agonist_increment_g": (20.0, 5.0),
+    "saccade_antagonist_peak_g": (1.2, 0.1),
+    "saccade_antagonist_innervation": (0.0, 0.2),
+    "collins_minimum_g_LR": (10.0, 4.0),
+    "collins_minimum_g_MR": (10.0, 15.0),
+    "collins_minimum_at_deg_LR": (15.0, 0.0),
+    "collins_minimum_at_deg_MR": (15.0, 30.0),
+    "collins_on30_g_LR": (25.0, 4.5),
+    "collins_on30_g_MR": (25.0, 40.0),
+    "collins_parabola_LR": (10.0, 1.1),
+    "collins_parabola_MR": (10.0, 1.1),
+    "aph_slope_LR": (0.9, 0.2),
+    "aph_slope_MR": (0.9, 0.2),
+}
+
+
+def test_every_target_has_a_synthetic_case():
+    assert set(SYNTHETIC) == set(ph.TARGETS)
+
+
+@pytest.mark.parametrize("name", sorted(SYNTHETIC))
+def test_target_passes_synthetic_pass_and_fails_synthetic_fail(name):
+    good, bad = SYNTHETIC[name]
+    t = ph.TARGETS[name]
+    assert t.passes(good) and t.residual(good) == 0.0
+    assert not t.passes(bad) and t.residual(bad) > 0.0
+    assert not t.passes(None) and not t.passes(float("nan"))
+    assert t.source and t.unit
+
+
+def test_objective_counts_only_objective_targets():
+    values = {n: g for n, (g, b) in SYNTHETIC.items()}
+    assert ph.objective_value(values) == 0.0
+    worse = dict(values, collins_on30_g_MR=4.5)  # a validation target: not in the objective
+    assert ph.objective_value(worse) == 0.0
+    worse = dict(values, pulse_peak_velocity_deg_s=850.0)  # 200 deg/s above a 200 deg/s band
+    assert ph.objective_value(worse) == pytest.approx(1.0)
+    assert any(not t.objective for t in ph.TARGETS.values()) and any(t.objective for t in ph.TARGETS.values())
+
+
+def test_check_rows_name_role_and_pass():
+    rows = ph.check_all({n: b for n, (g, b) in SYNTHETIC.items()})
+    assert len(rows) == len(ph.TARGETS) and not any(r["pass"] for r in rows)
+    assert {r["role"] for r in rows} == {"objective", "validation"}
+    json.dumps(rows)
+
+
+def test_fixation_targets_on_a_synthetic_parabola():
+    pos = np.arange(-30.0, 30.01, 5.0)
+    lr = 10.0 + 0.015 * (pos + 15.0) ** 2  # minimum 10 g at 15 deg adduction (outside LR's field)
+    mr = 10.0 + 0.015 * (pos - 15.0) ** 2
+    ins_ap = 0.1 * pos
+    fx = {"positions_deg": pos.tolist(), "tension_g": {"LR_insertion": lr.tolist(), "MR_insertion": mr.tolist()},
+          "ap_mm": {"LR": {"insertion": ins_ap.tolist(), "pulley": (0.8 * ins_ap).tolist()},
+                    "MR": {"insertion": (-ins_ap).tolist(), "pulley": (-0.3 * ins_ap).tolist()}}}
+    v = ph.fixation_targets(fx)
+    assert v["collins_minimum_g_LR"] == pytest.approx(10.0) and v["collins_minimum_at_deg_LR"] == pytest.approx(15.0)
+    assert v["collins_minimum_at_deg_MR"] == pytest.approx(15.0)
+    assert v["collins_on30_g_LR"] == pytest.approx(10.0 + 0.015 * 45**2)
+    assert v["aph_slope_LR"] == pytest.approx(0.8) and v["aph_slope_MR"] == pytest.approx(0.3)
+    assert ph.TARGETS["aph_slope_LR"].passes(v["aph_slope_LR"]) and not ph.TARGETS["aph_slope_MR"].passes(v["aph_slope_MR"])
+
+
+def test_bang_bang_controls_switch_between_0_and_1():
+    u = ph._bang_bang_controls(np.random.default_rng(0), 3, 1000, 5e-4, 14)
+    assert u.shape == (3, 1000, 14)
+    assert set(np.unique(u[..., :8])) == {0.0, 1.0} and not u[..., 8:].any()
+    switches = np.abs(np.diff(u[..., :8], axis=1)).sum(axis=1)
+    assert switches.min() >= 2  # 0.5 s with 10-150 ms intervals
+
+
+def test_passive_release_of_the_plant(plant):
+    """Measured on the plant: starts near 20 deg, returns toward rest, numbers finite."""
+    from agents.qp import QPController
+
+    r = ph.passive_release(plant, QPController(plant), duration=0.6)
+    assert 17.0 < r["start_displacement_deg"] < 22.0
+    assert 0.0 < r["time_constant_s"] < 0.6
+    assert abs(r["position_deg"][-1]) < abs(r["start_displacement_deg"])
+
+
+def test_no_divergence_under_bang_bang(plant):
+    """Random bang-bang innervation of all 8 strands (the catapult target's sequences, other
+    seeds) never diverges: every peak speed stays physical and finite."""
+    u = ph._bang_bang_controls(np.random.default_rng(7), 200, int(0.6 / plant.dt), plant.dt, plant.model.nu)
+    speeds = ph.peak_speeds(plant, u)
+    assert np.all(np.isfinite(speeds))
+    assert speeds.max() < 3000.0  # deg/s: a diverging follower reaches 1e5 and more
