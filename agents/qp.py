@@ -9,7 +9,7 @@ Each control interval it solves (Wei, Mutawak & Demer, Methods, "Neural controll
 ``W = w_x I`` in the default Listing mode (3-D angular velocity, torsion from Listing's law);
 ``W = w_x (I - g g^T)`` in the free mode (only the line of sight ``g`` is controlled, the plant
 chooses torsion). The differential innervation constraint (``d = 0.05``) is dropped while the
-globe turns at >= 20 deg/s (saccade onset to offset), as in the paper.
+globe turns at >= 20 deg/s (saccade onset to offset, once per saccade), as in the paper.
 
 **Prediction.** ``v_eye(A)`` is the head-frame eye angular velocity at the end of a short
 *horizon* (default 10 ms = 2 activation time constants) with ``A`` held, predicted from the
@@ -69,6 +69,8 @@ class Goal:
     start_deg: np.ndarray = field(default_factory=lambda: np.zeros(2))
     t0: float = 0.0
     duration: float = 0.0  # s
+    moving: bool = False  # a saccade goal: its movement has begun (the globe reached saccade_speed)
+    ended: bool = False  # ... and has ended (back below it): the fixation constraint holds again
 
     @property
     def amplitude_deg(self) -> float:
@@ -381,9 +383,22 @@ class QPController:
         return self.w_x * (np.eye(3) - np.outer(g, g))
 
     def in_saccade(self) -> bool:
+        """From saccade onset (globe speed >= ``saccade_speed``) to offset (back below it), once per
+        saccade goal. A fixation, or the hold after the saccade, keeps the differential
+        constraint even when a correction crosses the threshold: switching the constraint at
+        every crossing made the QP chatter at 20-25 deg/s around the target (a 15 ms limit
+        cycle) on the calibrated plant."""
+        g = self.goal
+        if g.kind != "saccade" or g.ended:
+            return False
         b = self._ball_dof
         wx, wy, wz = self.plant.data.qvel[b : b + 3].tolist()
-        return math.sqrt(wx * wx + wy * wy + wz * wz) * _R2D >= self.saccade_speed
+        fast = math.sqrt(wx * wx + wy * wy + wz * wz) * _R2D >= self.saccade_speed
+        if fast:
+            g.moving = True
+        elif g.moving:
+            g.ended = True
+        return fast
 
     def compute(self) -> np.ndarray:
         """Solve the QP at the current plant state; returns the 8 innervations (never NaN)."""
