@@ -44,6 +44,15 @@ def _index(ids) -> slice | np.ndarray:
     return ids
 
 
+def _check_step_count(n) -> int:
+    """``n`` as a Python int >= 1, or ``ValueError`` (0, negatives, 2.5, True, strings)."""
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)):
+        raise ValueError(f"n must be an integer number of steps >= 1, got {n!r} ({type(n).__name__})")
+    if n < 1:
+        raise ValueError(f"n must be an integer number of steps >= 1, got {n!r}")
+    return int(n)
+
+
 class PlantDivergenceError(RuntimeError):
     """The simulation became non-finite or MuJoCo reported an instability."""
 
@@ -158,10 +167,13 @@ class Plant:
         :meth:`set_state` and :meth:`forward` guarantee; call :meth:`forward` after writing
         ``plant.data`` directly.
 
-        Raises :class:`PlantDivergenceError` if the state becomes non-finite or MuJoCo reports
+        Raises ``ValueError`` if ``n`` is not an integer >= 1 (nothing is stepped then), and
+        :class:`PlantDivergenceError` if the state becomes non-finite or MuJoCo reports
         an instability (MuJoCo would otherwise reset the state silently: its clock then restarts
         at 0, which is what the cheap check here looks for).
         """
+        if type(n) is not int or n < 1:
+            n = _check_step_count(n)
         m, d = self.model, self.data
         t_expected = d.time + n * self.dt
         mujoco.mj_step2(m, d)

@@ -19,6 +19,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from oculomotor_env.units import GF
+from oculomotor_env.params.geometry import validate_geometry
 
 __all__ = [
     "ParameterError",
@@ -177,6 +178,8 @@ def _check_quantity(path: str, raw: Any, spec: _Spec) -> Quantity:
     value = raw["value"]
     bad = f"{path} = {value!r} is invalid; allowed: {spec.describe()}"
     if spec.kind == "bool":
+        if isinstance(value, np.bool_):
+            value = bool(value)
         if not isinstance(value, bool):
             raise ParameterError(bad)
     elif spec.kind == "choice":
@@ -187,7 +190,9 @@ def _check_quantity(path: str, raw: Any, spec: _Spec) -> Quantity:
         if spec.kind == "vec3" and (not isinstance(value, list) or len(value) != 3):
             raise ParameterError(bad)
         for x in items:
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+                raise ParameterError(bad)
+            if not math.isfinite(x):
                 raise ParameterError(bad)
             if x < spec.lo or x > spec.hi or (spec.lo_open and x <= spec.lo):
                 raise ParameterError(bad)
@@ -241,6 +246,7 @@ class PlantParams:
                 "muscle_curves.passive_one_force must exceed muscle_curves.passive_slack "
                 f"({a['passive_one_force'].value} <= {a['passive_slack'].value})"
             )
+        validate_geometry(self)  # degenerate geometry would hang MuJoCo's compiler (issue 13)
 
     def __getitem__(self, section: str) -> dict[str, Quantity]:
         if section in self.sections:
@@ -277,6 +283,8 @@ class PlantParams:
             *parents, leaf = path.split(".")
             for p in parents:
                 node = node[p]
+            if isinstance(value, (np.bool_, np.integer, np.floating)):
+                value = value.item()  # numpy scalars (np.float32 ...) are accepted as plain numbers
             node[leaf] = dict(node[leaf], value=list(value) if isinstance(value, (tuple, np.ndarray)) else value)
             if isinstance(node[leaf]["value"], list):
                 node[leaf]["value"] = [float(x) for x in node[leaf]["value"]]
@@ -305,5 +313,11 @@ def load_params(path: str | Path | None = None, overrides: Mapping[str, Any] | N
             raw = tomllib.load(f)
     except tomllib.TOMLDecodeError as e:
         raise ParameterError(f"{path}: not valid TOML ({e})") from None
+    except UnicodeDecodeError as e:
+        raise ParameterError(f"{path}: not a UTF-8 text file ({e.reason} at byte {e.start}); TOML must be UTF-8") from None
+    except IsADirectoryError:
+        raise ParameterError(f"{path}: is a directory, not a parameter file") from None
+    except OSError as e:
+        raise ParameterError(f"{path}: cannot read the parameter file ({e.strerror or e})") from None
     params = PlantParams(raw, origin=str(path))
     return params.with_overrides(overrides) if overrides else params
