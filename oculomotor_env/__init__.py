@@ -28,15 +28,21 @@ __version__ = "0.1.0"
 def _register() -> None:
     import gymnasium
 
-    for env_id, entry, steps in (
-        ("Oculomotor/Fixation-v0", "oculomotor_env.envs:FixationEnv", 100),
-        ("Oculomotor/Saccade-v0", "oculomotor_env.envs:SaccadeEnv", 80),
+    # max_episode_steps=None: the creators add a TimeLimit of the env's own max_steps, which
+    # follows episode_duration / control_interval (oculomotor_env/envs/registration.py)
+    for env_id, entry, vector in (
+        ("Oculomotor/Fixation-v0", "make_fixation_env", "FixationVectorEnv"),
+        ("Oculomotor/Saccade-v0", "make_saccade_env", "SaccadeVectorEnv"),
     ):
         if env_id not in gymnasium.registry:
             # vector_entry_point: gym.make_vec(id, N, vectorization_mode="vector_entry_point") gives
             # the native batched env (oculomotor_env/envs/vector.py)
-            vector = "oculomotor_env.envs.vector:" + entry.split(":")[1].replace("Env", "VectorEnv")
-            gymnasium.register(id=env_id, entry_point=entry, vector_entry_point=vector, max_episode_steps=steps)
+            gymnasium.register(
+                id=env_id,
+                entry_point=f"oculomotor_env.envs.registration:{entry}",
+                vector_entry_point=f"oculomotor_env.envs.vector:{vector}",
+                max_episode_steps=None,
+            )
 
 
 _register()
