@@ -7,11 +7,11 @@ from agents.qp import Goal, QPController, minimum_jerk
 from agents.qp_policy import QPPolicy
 
 
-def load_policy(path):
-    """Load a trained agent as a policy (see :func:`agents.learned.load_policy`)."""
+def load_policy(path, trust: bool = False):
+    """Load a trained agent as a policy (see :func:`agents.learned.load_policy`; ``trust``: allow unpickling)."""
     from agents.learned import load_policy as _load
 
-    return _load(path)
+    return _load(path, trust=trust)
 
 
 __all__ = ["QPController", "QPPolicy", "Goal", "minimum_jerk", "load_policy"]

@@ -3,10 +3,21 @@
 from __future__ import annotations
 
 import json
-import pickle
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
+
+from agents.safe_io import (
+    AgentFileError,
+    PolicyRebuildError,
+    load_safe_policy,
+    load_vecnormalize_pickle,
+    load_vecnormalize_stats,
+    shipped_agent,
+    verify_shipped,
+    warn_unpickle,
+)
 
 
 class LearnedPolicy:
@@ -34,50 +45,115 @@ class LearnedPolicy:
         return (action[0] if single else action), state
 
 
+def _norm_file(folder: Path, stem: str) -> Path | None:
+    """``<stem>.npz`` (plain arrays) if present, else a legacy ``<stem>.pkl``, else None."""
+    for suffix in (".npz", ".pkl"):
+        if (folder / f"{stem}{suffix}").exists():
+            return folder / f"{stem}{suffix}"
+    return None
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise AgentFileError(f"{path}: corrupt JSON ({e})") from None
+    if not isinstance(data, dict):
+        raise AgentFileError(f"{path}: expected a JSON object")
+    return data
+
+
 def _resolve(path: Path) -> tuple[Path, Path | None, Path]:
-    """(model.zip, vecnormalize.pkl or None, run folder with meta.json)."""
+    """(model.zip, vecnormalize.npz/.pkl or None, run folder with meta.json)."""
     if path.is_dir():
         run = path
         for sub in ("final", "best"):
             if (path / sub / "model.zip").exists():
-                return path / sub / "model.zip", _maybe(path / sub / "vecnormalize.pkl"), run
+                return path / sub / "model.zip", _norm_file(path / sub, "vecnormalize"), run
         if (path / "model.zip").exists():  # a pretrained agent folder
-            return path / "model.zip", _maybe(path / "vecnormalize.pkl"), run
+            return path / "model.zip", _norm_file(path, "vecnormalize"), run
         latest = path / "latest.json"
         if latest.exists():
-            info = json.loads(latest.read_text())
-            return path / info["model"], _maybe(path / info["vecnormalize"]) if info.get("vecnormalize") else None, run
+            info = _read_json(latest)
+            if not isinstance(info.get("model"), str):
+                raise AgentFileError(f"{latest}: has no \"model\" entry")
+            norm = path / info["vecnormalize"] if info.get("vecnormalize") else None
+            return path / info["model"], (norm if norm is not None and norm.exists() else None), run
         raise FileNotFoundError(f"{path}: no final/, best/, model.zip or latest.json")
     if path.suffix == ".zip" and path.exists():
         folder = path.parent
         run = folder if (folder / "meta.json").exists() else folder.parent
-        norm = folder / "vecnormalize.pkl"
-        if path.stem.startswith("ckpt_"):
-            norm = folder / f"vecnormalize_{path.stem.split('_')[1]}.pkl"
-        return path, _maybe(norm), run
+        stem = f"vecnormalize_{path.stem.split('_')[1]}" if path.stem.startswith("ckpt_") else "vecnormalize"
+        return path, _norm_file(folder, stem), run
     raise FileNotFoundError(f"{path}: not a trained agent (a run folder or a model .zip)")
 
 
-def _maybe(p: Path) -> Path | None:
-    return p if p.exists() else None
+def _env_spaces(env_id: str, env_kwargs: dict):
+    import gymnasium as gym
+
+    import oculomotor_env  # noqa: F401  (registers the ids)
+
+    env = gym.make(env_id, **env_kwargs)
+    try:
+        return env.observation_space, env.action_space
+    finally:
+        env.close()
 
 
-def load_policy(path: str | Path) -> LearnedPolicy:
-    """Load a trained agent (run folder, pretrained folder, or model .zip) as a policy."""
-    from stable_baselines3 import PPO, SAC
+def load_policy(path: str | Path, trust: bool = False) -> LearnedPolicy:
+    """Load a trained agent (run folder, pretrained folder, or model .zip) as a policy.
 
-    model_path, norm_path, run = _resolve(Path(path))
+    Safe by default (see :mod:`agents.safe_io`): the policy is rebuilt from ``meta.json`` and
+    only its weights are read (``torch.load(weights_only=True)``); normalisation statistics come
+    from ``vecnormalize.npz``; the shipped agents are checked against their SHA-256 manifest.
+    ``trust=True`` also allows what needs unpickling (a legacy ``vecnormalize.pkl``, or
+    stable-baselines3's full ``load`` when the policy cannot be rebuilt from its config), with a
+    warning: a pickle can run arbitrary code.
+    """
+    path = Path(path)
+    model_path, norm_path, run = _resolve(path)
     meta_path = run / "meta.json"
     if not meta_path.exists():
         raise FileNotFoundError(f"{meta_path} is missing: it carries the env id and kwargs of the agent")
-    meta = json.loads(meta_path.read_text())
-    cls = {"ppo": PPO, "sac": SAC}[meta["algo"]]
-    model = cls.load(str(model_path), device="cpu")
+    if shipped_agent(model_path.parent):
+        verify_shipped([model_path, meta_path] + ([norm_path] if norm_path is not None else []))
+    meta = _read_json(meta_path)
+    for key in ("algo", "env_id"):
+        if not isinstance(meta.get(key), str):
+            raise AgentFileError(f"{meta_path}: missing or invalid {key!r}")
+    env_kwargs = meta.get("env_kwargs", {}) or {}
+    try:
+        model = _load_model(model_path, meta, env_kwargs, trust)
+    except AgentFileError as e:
+        if model_path.parent.name == "final" and (run / "best" / "model.zip").exists():
+            raise AgentFileError(f"{e}; the run's final/ is broken: load {run / 'best'} instead") from None
+        raise
     obs_rms, clip_obs, eps = None, 10.0, 1e-8
-    if norm_path is not None:
-        with open(norm_path, "rb") as f:
-            vn = pickle.load(f)
+    if norm_path is not None and norm_path.suffix == ".npz":
+        s = load_vecnormalize_stats(norm_path)
+        if s["norm_obs"]:
+            obs_rms = SimpleNamespace(mean=s["obs_mean"], var=s["obs_var"])
+        clip_obs, eps = s["clip_obs"], s["epsilon"]
+    elif norm_path is not None:
+        vn = load_vecnormalize_pickle(norm_path, trust)
         if getattr(vn, "norm_obs", True):
             obs_rms = vn.obs_rms
         clip_obs, eps = vn.clip_obs, vn.epsilon
-    return LearnedPolicy(model, obs_rms, clip_obs, eps, meta["env_id"], meta.get("env_kwargs", {}), meta)
+    return LearnedPolicy(model, obs_rms, clip_obs, eps, meta["env_id"], env_kwargs, meta)
+
+
+def _load_model(model_path: Path, meta: dict, env_kwargs: dict, trust: bool):
+    """The SB3 policy (weights only), or with ``trust`` the full SB3 model if it cannot be rebuilt."""
+    obs_space, act_space = _env_spaces(meta["env_id"], env_kwargs)
+    try:
+        return load_safe_policy(model_path, meta, obs_space, act_space)
+    except PolicyRebuildError as e:
+        if not trust:
+            raise PolicyRebuildError(f"{e}; pass trust=True (--trust) to let stable-baselines3 unpickle the "
+                                     "whole model if you trust its source") from None
+        from stable_baselines3 import PPO, SAC
+
+        warn_unpickle(model_path, f"the policy could not be rebuilt from meta.json: {e}")
+        return {"ppo": PPO, "sac": SAC}[meta["algo"]].load(str(model_path), device="cpu")

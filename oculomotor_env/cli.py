@@ -229,10 +229,12 @@ def cmd_record(args) -> int:
 def cmd_cache_start_states(args) -> int:
     from oculomotor_env.envs.start_states import ship_default_states
 
+    from oculomotor_env.envs.start_states import _cache_dir
+
     n = int(np.floor(args.range / args.grid + 1e-9))
     axis = np.arange(-n, n + 1) * args.grid
     gazes = [(float(h), 0.0) for h in axis] + [(float(h), float(v)) for h in axis for v in axis if v != 0.0]
-    path = ship_default_states(gazes)
+    path = ship_default_states(gazes, Path(args.out) if args.out else _cache_dir(), prune=args.prune)
     print(f"wrote {path} ({len(gazes)} settled fixation states)")
     return 0
 
@@ -251,7 +253,7 @@ def cmd_train(args) -> int:
                     out=args.out, resume=args.resume, env_kwargs_override=parse_env_kwargs(args.env_kwargs),
                     n_envs=args.n_envs, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                     checkpoint_freq=args.checkpoint_freq, progress=not args.quiet,
-                    command="oculomotor " + " ".join(sys.argv[1:]), vec=args.vec)
+                    command="oculomotor " + " ".join(sys.argv[1:]), vec=args.vec, trust=args.trust)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -264,7 +266,7 @@ def cmd_evaluate(args) -> int:
 
     try:
         metrics = evaluate(args.policy, task=args.task, episodes=args.episodes, seed=args.seed, out=args.out,
-                           progress=not args.quiet)
+                           progress=not args.quiet, trust=args.trust)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -308,13 +310,14 @@ def build_parser() -> argparse.ArgumentParser:
     msub = model.add_subparsers(dest="model_command", required=True)
     info = msub.add_parser("info", help="print strands, suspensions and parameters with units and sources")
     add_params(info)
-    info.add_argument("--json", action="store_true", help="print as JSON")
-    info.add_argument("--markdown", action="store_true", help="print the parameter table as markdown (the README's)")
+    fmt = info.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true", help="print as JSON")
+    fmt.add_argument("--markdown", action="store_true", help="print the parameter table as markdown (the README's)")
     info.set_defaults(func=cmd_model_info)
     export = msub.add_parser("export", help="write the compiled model as MJCF XML")
     export.add_argument("path", help="output .xml path")
     add_params(export)
-    export.set_defaults(func=cmd_model_export)
+    export.set_defaults(func=cmd_model_export, outputs=[("path", "file", "path")])
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's figures, Table 1 and torsion, with checks")
     add_params(rep)
@@ -322,14 +325,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--step", type=float, default=5.0, help="horizontal position step of Figures 2-3, deg (default 5)")
     rep.add_argument("--settle", type=float, default=0.3, help="fixation settling time, s (default 0.3)")
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
-    rep.set_defaults(func=cmd_reproduce)
+    rep.set_defaults(func=cmd_reproduce, outputs=[("out", "dir", "--out")])
 
     tun = sub.add_parser("tune-pulleys", help="grid-search the pulley suspensions against Table 1 and Figure 3")
     add_params(tun)
     tun.add_argument("--out", default="docs/tuning", help="output folder for tuning.json (default docs/tuning)")
     tun.add_argument("--write-params", default=None, help="write a parameter TOML with the best values")
     tun.add_argument("--quiet", action="store_true", help="no progress bar")
-    tun.set_defaults(func=cmd_tune_pulleys)
+    tun.set_defaults(func=cmd_tune_pulleys, outputs=[("out", "dir", "--out"), ("write_params", "file", "--write-params")])
 
     rec = sub.add_parser("record", help="write a video of a policy on a task (needs the video extra)")
     rec.add_argument("--policy", choices=["qp", "random"], default="qp")
@@ -341,12 +344,17 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--camera", choices=["lateral", "oblique"], default="lateral")
     rec.add_argument("--width", type=int, default=480)
     rec.add_argument("--height", type=int, default=360)
-    rec.set_defaults(func=cmd_record)
+    rec.set_defaults(func=cmd_record, outputs=[("out", "file", "--out")])
 
-    cache = sub.add_parser("cache-start-states", help="(developers) compute the packaged settled-fixation states")
+    cache = sub.add_parser("cache-start-states", help="(developers) compute settled-fixation start states")
     cache.add_argument("--grid", type=float, default=5.0, help="grid spacing, deg (default 5, as the envs)")
     cache.add_argument("--range", type=float, default=30.0, help="grid half-width, deg (default 30)")
-    cache.set_defaults(func=cmd_cache_start_states)
+    cache.add_argument("--out", default=None,
+                       help="folder for the .npz (default: the user cache, ~/.cache/oculomotor_env); to update the "
+                            "packaged file, developers pass --out oculomotor_env/data explicitly")
+    cache.add_argument("--prune", action="store_true",
+                       help="remove the other fixation_states_*.npz files in the folder after writing")
+    cache.set_defaults(func=cmd_cache_start_states, outputs=[("out", "dir", "--out")])
 
     tr = sub.add_parser("train", help="train a stable-baselines3 agent (needs the train extra)")
     tr.add_argument("--task", choices=["fixation", "saccade"], default=None)
@@ -361,11 +369,13 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--vec", choices=["auto", "dummy", "subproc", "batched"], default=None,
                     help="how the environments run: auto (subprocesses when n_envs > 1), dummy, subproc, or "
                          "batched (the native batched env, physics on threads; default auto)")
-    tr.add_argument("--eval-freq", type=int, default=20_000)
-    tr.add_argument("--eval-episodes", type=int, default=20)
-    tr.add_argument("--checkpoint-freq", type=int, default=50_000)
+    tr.add_argument("--eval-freq", type=int, default=None, help="steps between evaluations (default 20000; on --resume: the run's)")
+    tr.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default 20; on --resume: the run's)")
+    tr.add_argument("--checkpoint-freq", type=int, default=None, help="steps between checkpoints (default 50000; on --resume: the run's)")
+    tr.add_argument("--trust", action="store_true",
+                    help="allow resuming from a legacy pickled vecnormalize .pkl (a pickle can run code: only your own runs)")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
-    tr.set_defaults(func=cmd_train)
+    tr.set_defaults(func=cmd_train, outputs=[("train_out", "dir", "--out")])
 
     ev = sub.add_parser("evaluate", help="metrics and figures of a policy over seeded episodes (metrics.json)")
     ev.add_argument("--policy", default="qp", help="qp, qp-unconstrained, random or the path of a trained agent (default qp)")
@@ -375,19 +385,22 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=0, help="first reset seed S (default 0)")
     ev.add_argument("--out", required=True, help="output folder for metrics.json and the figures")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
-    ev.set_defaults(func=cmd_evaluate)
+    ev.add_argument("--trust", action="store_true",
+                    help="allow an agent that needs unpickling (legacy vecnormalize.pkl, a policy not rebuildable from "
+                         "meta.json); a pickle can run code: only for agents from a source you trust")
+    ev.set_defaults(func=cmd_evaluate, outputs=[("out", "dir", "--out")])
 
     cmp_ = sub.add_parser("compare", help="side-by-side table and overlay figures of several evaluations")
     cmp_.add_argument("dirs", nargs="+", help="folders written by oculomotor evaluate")
     cmp_.add_argument("--out", required=True, help="output folder for comparison.md and the figures")
     cmp_.add_argument("--labels", nargs="+", default=None, help="one column label per folder (default: the policy names)")
-    cmp_.set_defaults(func=cmd_compare)
+    cmp_.set_defaults(func=cmd_compare, outputs=[("out", "dir", "--out")])
 
     be = sub.add_parser("bench", help="speed of the physics, the env, the QP, the vector envs and PPO (bench.json)")
     be.add_argument("--out", default=None, help="write DIR/bench.json and DIR/bench.md")
     be.add_argument("--quick", action="store_true", help="fewer and shorter repeats (about a minute)")
     be.add_argument("--quiet", action="store_true", help="no progress lines")
-    be.set_defaults(func=cmd_bench)
+    be.set_defaults(func=cmd_bench, outputs=[("out", "dir", "--out")])
 
     sim = sub.add_parser("simulate", help="a short open-loop simulation that prints what it did")
     add_params(sim)
@@ -407,23 +420,104 @@ _RANGES = {
     "fps": (1, 240, False, ""),
     "timesteps": (1, 10**10, False, ""),
     "n_envs": (1, 64, False, ""),
+    "eval_freq": (1, 10**12, False, ""),
+    "eval_episodes": (1, 10**6, False, ""),
+    "checkpoint_freq": (1, 10**12, False, ""),
+    "grid": (0.5, 30.0, False, " deg"),
+    "range": (0.0, 60.0, False, " deg"),
+    "width": (16, 4096, False, " px"),
+    "height": (16, 4096, False, " px"),
 }
 
 
+class CLIError(Exception):
+    """A user error on the command line: printed as one line, exit status 2."""
+
+
+def check_output(path, kind: str, flag: str) -> None:
+    """Fail now (not after the work) if ``path`` cannot be written: ``kind`` is "dir" or "file".
+
+    Creates the folder (it would be created anyway) and writes and removes a probe file in it,
+    which also catches read-only and immutable folders.
+    """
+    import os
+
+    p = Path(path)
+    if kind == "dir":
+        if p.exists() and not p.is_dir():
+            raise CLIError(f"{flag} {p}: exists and is not a folder")
+        folder = p
+    else:
+        if p.is_dir():
+            raise CLIError(f"{flag} {p}: is a folder; give a file path")
+        folder = p.parent if str(p.parent) else Path(".")
+    ancestor = folder
+    while not ancestor.exists() and ancestor.parent != ancestor:
+        ancestor = ancestor.parent
+    if ancestor.exists() and not ancestor.is_dir():
+        raise CLIError(f"{flag} {p}: {ancestor} is a file, not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".oculomotor-write-probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+        if kind == "file" and p.exists():
+            with open(p, "ab"):
+                pass  # an existing read-only or immutable file cannot be replaced
+    except OSError as e:
+        raise CLIError(f"{flag} {p}: cannot write there ({e.strerror or e})") from None
+
+
+def _outputs(args) -> list[tuple[str, str, str]]:
+    """(path, "dir"|"file", flag) of everything the subcommand will write."""
+    out = []
+    for attr, kind, flag in getattr(args, "outputs", ()):
+        value = getattr(args, attr, None)
+        if attr == "train_out":
+            if args.resume is not None:
+                resume = Path(args.resume)
+                if not resume.is_dir():
+                    raise CLIError(f"--resume {resume}: not a folder (a run folder written by oculomotor train)")
+                value, flag = args.resume, "--resume"
+            elif args.out is None and args.task is not None:
+                value = f"runs/{args.task}_{args.algo}_seed{args.seed}"
+            else:
+                value = args.out
+        if value is not None:
+            out.append((value, kind, flag))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    from oculomotor_env.params import ParameterError
+    """Run the command line; every error is one line on stderr with exit status 2
+    (``OCULOMOTOR_DEBUG=1`` shows the traceback of unexpected errors instead)."""
+    import os
 
     args = build_parser().parse_args(argv)
-    for name, (lo, hi, lo_open, unit) in _RANGES.items():
-        value = getattr(args, name, None)
-        if value is not None and not ((lo < value) if lo_open else (lo <= value)) or (value is not None and value > hi):
-            flag = "--" + name.replace("_", "-")
-            print(f"error: {flag} {value} is outside {'(' if lo_open else '['}{lo:g}, {hi:g}]{unit}", file=sys.stderr)
-            return 2
     try:
+        for name, (lo, hi, lo_open, unit) in _RANGES.items():
+            value = getattr(args, name, None)
+            if value is not None and not ((lo < value) if lo_open else (lo <= value)) or (value is not None and value > hi):
+                flag = "--" + name.replace("_", "-")
+                raise CLIError(f"{flag} {value} is outside {'(' if lo_open else '['}{lo:g}, {hi:g}]{unit}")
+        for path, kind, flag in _outputs(args):
+            check_output(path, kind, flag)
         return int(args.func(args) or 0)
-    except (ParameterError, FileNotFoundError) as e:
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except SystemExit:
+        raise
+    except CLIError as e:
         print(f"error: {e}", file=sys.stderr)
+        return 2
+    except Exception as e:  # noqa: BLE001  (one line per error, as documented)
+        if os.environ.get("OCULOMOTOR_DEBUG"):
+            raise
+        text = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        known = isinstance(e, (ValueError, OSError, RuntimeError, ImportError, KeyError))
+        print(f"error: {text or type(e).__name__}" if known and text else f"error: {type(e).__name__}: {text}",
+              file=sys.stderr)
         return 2
 
 

@@ -24,11 +24,16 @@ def main():
         latest = json.loads((run / "latest.json").read_text())
         model, norm = run / latest["model"], run / latest["vecnormalize"]
     else:
-        model, norm = run / args.which / "model.zip", run / args.which / "vecnormalize.pkl"
+        model, norm = run / args.which / "model.zip", run / args.which / "vecnormalize.npz"
     dst = ROOT / "agents" / "pretrained" / args.task
     dst.mkdir(parents=True, exist_ok=True)
     shutil.copy(model, dst / "model.zip")
-    shutil.copy(norm, dst / "vecnormalize.pkl")
+    if norm.suffix == ".pkl":  # a legacy run: convert (you trust your own run)
+        from agents.safe_io import convert_vecnormalize
+
+        convert_vecnormalize(norm, dst / "vecnormalize.npz")
+    else:
+        shutil.copy(norm, dst / "vecnormalize.npz")
     meta = json.loads((run / "meta.json").read_text())
     meta["packaged_from"] = f"{run.name}/{args.which}"
     evals = run / "evaluations.json"
@@ -40,7 +45,9 @@ def main():
     for f in ("curve.png", "evaluations.json"):
         if (run / f).exists():
             shutil.copy(run / f, dst / f)
-    print(f"packaged {model} -> {dst}")
+    from agents.safe_io import write_manifest
+
+    print(f"packaged {model} -> {dst}; updated {write_manifest()}")
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ class AtomicCheckpoint(BaseCallback):
         super().__init__()
         self.out, self.freq, self.meta, self.keep = Path(out), int(freq), meta, keep
         self._next = None
+        self.wall_clock: tuple[float, float] | None = None  # (wall_s before this leg, its start time)
 
     def _on_training_start(self) -> None:
         self._next = (self.model.num_timesteps // self.freq + 1) * self.freq
@@ -48,10 +49,12 @@ class AtomicCheckpoint(BaseCallback):
             "vecnormalize": str(n_path.relative_to(self.out)) if vn is not None else None,
         })
         self.meta["timesteps_done"] = n
+        if self.wall_clock is not None:
+            self.meta["wall_s"] = self.wall_clock[0] + time.time() - self.wall_clock[1]
         _atomic_json(self.out / "meta.json", self.meta)
         steps = sorted(int(p.stem.split("_")[1]) for p in folder.glob("ckpt_*.zip"))
         for old in steps[: -self.keep]:
-            for f in (folder / f"ckpt_{old}.zip", folder / f"vecnormalize_{old}.pkl"):
+            for f in (folder / f"ckpt_{old}.zip", folder / f"vecnormalize_{old}.npz", folder / f"vecnormalize_{old}.pkl"):
                 f.unlink(missing_ok=True)
 
 

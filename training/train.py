@@ -7,10 +7,10 @@ Output folder layout (everything a later session or ``agents.load_policy`` needs
 
 * ``meta.json``: env id and kwargs, algorithm, seed, hyperparameters, the command, versions,
   timesteps done, wall time;
-* ``checkpoints/ckpt_<steps>.zip`` + ``checkpoints/vecnormalize_<steps>.pkl`` (written to a
-  temporary name, then renamed: an interrupted write never corrupts the last good one) and
-  ``latest.json`` naming the newest pair;
-* ``best/`` and ``final/`` (``model.zip`` + ``vecnormalize.pkl``), ``evaluations.json``,
+* ``checkpoints/ckpt_<steps>.zip`` + ``checkpoints/vecnormalize_<steps>.npz`` (plain arrays;
+  a ``.pkl`` copy for stable-baselines3 tools; written to a temporary name, then renamed: an
+  interrupted write never corrupts the last good one) and ``latest.json`` naming the newest pair;
+* ``best/`` and ``final/`` (``model.zip`` + ``vecnormalize.npz``), ``evaluations.json``,
   ``curve.png`` and TensorBoard logs in ``tb/``.
 
 Ctrl-C or SIGTERM saves a checkpoint before exiting; ``--resume DIR`` continues from
@@ -94,17 +94,61 @@ def _atomic_json(path: Path, data: dict) -> None:
 
 
 def save_pair(model, venv, folder: Path, stem_model: str, stem_norm: str) -> tuple[Path, Path]:
-    """Save model + VecNormalize atomically (write to a temporary name, then rename)."""
+    """Save model + VecNormalize atomically (write to temporary names, then rename).
+
+    The statistics go to ``<stem_norm>.npz`` (plain arrays: what every loader here reads) and,
+    for stable-baselines3 / RL Zoo tools, a ``<stem_norm>.pkl`` copy (``VecNormalize.load``),
+    which the package itself reads only with ``trust``. Returns (model path, npz path).
+    """
+    from agents.safe_io import save_vecnormalize_npz
+
     folder.mkdir(parents=True, exist_ok=True)
-    m_path, n_path = folder / f"{stem_model}.zip", folder / f"{stem_norm}.pkl"
-    tmp_m, tmp_n = folder / f".{stem_model}.tmp.zip", folder / f".{stem_norm}.tmp.pkl"
+    m_path, n_path, p_path = folder / f"{stem_model}.zip", folder / f"{stem_norm}.npz", folder / f"{stem_norm}.pkl"
+    tmp_m, tmp_n, tmp_p = (folder / f".{stem_model}.tmp.zip", folder / f".{stem_norm}.tmp.npz",
+                           folder / f".{stem_norm}.tmp.pkl")
     model.save(tmp_m)
     if venv is not None:
-        venv.save(tmp_n)
-    tmp_m.replace(m_path)
+        save_vecnormalize_npz(venv, tmp_n)
+        venv.save(tmp_p)
+        _fsync(tmp_n)
+        _fsync(tmp_p)
+    _fsync(tmp_m)
+    # the model is renamed last: a checkpoint whose .zip exists has its statistics beside it
     if venv is not None:
         tmp_n.replace(n_path)
+        tmp_p.replace(p_path)
+    tmp_m.replace(m_path)
     return m_path, n_path
+
+
+def _fsync(path: Path) -> None:
+    with open(path, "rb") as f:
+        os.fsync(f.fileno())
+
+
+def load_resume_model(cls, checkpoint: Path, venv, seed: int, harness: dict, algo_kwargs: dict, tb: str):
+    """The algorithm rebuilt from the run's settings with the checkpoint's weights and optimiser state.
+
+    No pickle is read: ``load_from_zip_file(load_data=False)`` reads the ``.pth`` members with
+    ``torch.load(weights_only=True)``.
+    """
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    from agents.safe_io import AgentFileError
+
+    try:
+        _, params, variables = load_from_zip_file(str(checkpoint), device="cpu", load_data=False)
+    except Exception as e:
+        raise AgentFileError(f"{checkpoint}: unreadable checkpoint ({e})") from None
+    if "policy" not in params:
+        raise AgentFileError(f"{checkpoint}: not a stable-baselines3 checkpoint (no policy.pth)")
+    model = cls(harness["policy"], venv, seed=seed, verbose=0, tensorboard_log=tb, **algo_kwargs)
+    model.set_parameters(params, exact_match=True, device="cpu")
+    for name, value in (variables or {}).items():  # e.g. SAC's log_ent_coef
+        target = getattr(model, name, None)
+        if hasattr(target, "data"):
+            target.data = value.data
+    return model
 
 
 VEC_MODES = ("auto", "dummy", "subproc", "batched")
@@ -130,6 +174,90 @@ def make_envs(env_id: str, env_kwargs: dict, n_envs: int, seed: int, vec: str = 
     return make_vec_env(f"oculomotor_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls)
 
 
+DEFAULT_SETTINGS = {"eval_freq": 20_000, "eval_episodes": 20, "checkpoint_freq": 50_000}
+# the seed of the k-th resumption's envs and model: seed + SEED_STRIDE * k (the first run is k = 0),
+# so a resumed run never replays the episodes of an earlier leg
+SEED_STRIDE = 1_000
+
+
+def _check_positive_int(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} = {value!r}; need an integer >= 1")
+    return int(value)
+
+
+def _checkpoint_candidates(out: Path) -> list[tuple[int, Path, Path | None]]:
+    """(steps, model, statistics or None) of every checkpoint, newest first."""
+    folder = out / "checkpoints"
+    found = []
+    for p in folder.glob("ckpt_*.zip"):
+        try:
+            n = int(p.stem.split("_")[1])
+        except (IndexError, ValueError):
+            continue
+        norm = next((folder / f"vecnormalize_{n}{sfx}" for sfx in (".npz", ".pkl")
+                     if (folder / f"vecnormalize_{n}{sfx}").exists()), None)
+        found.append((n, p, norm))
+    return sorted(found, key=lambda t: -t[0])
+
+
+def _read_latest(out: Path) -> dict | None:
+    path = out / "latest.json"
+    try:
+        info = json.loads(path.read_text())
+        if not isinstance(info, dict) or not isinstance(info.get("model"), str):
+            raise ValueError("no \"model\" entry")
+        return info
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        print(f"warning: {path} is corrupt ({e}); looking for the newest loadable checkpoint", file=sys.stderr)
+        return None
+
+
+def _resume_from(out: Path, cls, base_venv, norm_settings, seed, harness, algo_kwargs, trust):
+    """(model, venv, steps, checkpoint path): the newest checkpoint that loads, saying which."""
+    from agents.safe_io import AgentFileError, UnsafeAgentError, load_vecnormalize_pickle, vecnormalize_from_npz
+
+    latest = _read_latest(out)
+    candidates = _checkpoint_candidates(out)
+    if latest is not None:  # latest.json first (it may name a file outside checkpoints/)
+        norm = out / latest["vecnormalize"] if latest.get("vecnormalize") else None
+        first = (int(latest.get("timesteps", 0)), out / latest["model"], norm)
+        candidates = [first] + [c for c in candidates if c[1].resolve() != first[1].resolve()]
+    if not candidates:
+        raise ValueError(f"{out}: nothing to resume (no latest.json and no checkpoints/ckpt_*.zip)")
+    failures = []
+    for steps, model_path, norm_path in candidates:
+        try:
+            if not model_path.exists():
+                raise AgentFileError(f"{model_path}: missing")
+            venv = base_venv
+            if norm_settings:
+                if norm_path is None or not norm_path.exists():
+                    raise AgentFileError(f"{model_path}: its normalisation statistics are missing")
+                if norm_path.suffix == ".npz":
+                    venv = vecnormalize_from_npz(norm_path, base_venv)
+                else:
+                    from stable_baselines3.common.vec_env import VecNormalize
+
+                    load_vecnormalize_pickle(norm_path, trust)  # raises unless trusted, or if corrupt
+                    venv = VecNormalize.load(str(norm_path), base_venv)
+            model = load_resume_model(cls, model_path, venv, seed, harness, algo_kwargs, str(out / "tb"))
+        except UnsafeAgentError:
+            raise
+        except (AgentFileError, ValueError, RuntimeError) as e:
+            failures.append(f"{model_path}: {e}")
+            print(f"warning: cannot resume from {model_path.relative_to(out)} ({e})", file=sys.stderr)
+            continue
+        model.num_timesteps = int(steps)
+        if failures:
+            print(f"resuming from {model_path.relative_to(out)} ({steps} steps), the newest loadable checkpoint",
+                  file=sys.stderr)
+        return model, venv, int(steps), model_path
+    raise ValueError(f"{out}: no loadable checkpoint: " + "; ".join(failures))
+
+
 def train(
     task: str | None = None,
     algo: str = "ppo",
@@ -140,13 +268,17 @@ def train(
     resume: str | Path | None = None,
     env_kwargs_override: dict | None = None,
     n_envs: int | None = None,
-    eval_freq: int = 20_000,
-    eval_episodes: int = 20,
-    checkpoint_freq: int = 50_000,
+    eval_freq: int | None = None,
+    eval_episodes: int | None = None,
+    checkpoint_freq: int | None = None,
     progress: bool = True,
     command: str | None = None,
     vec: str | None = None,
+    trust: bool = False,
 ) -> Path:
+    """Train (or with ``resume``, continue) a run. ``eval_freq``, ``eval_episodes`` and
+    ``checkpoint_freq`` default to 20000, 20 and 50000 for a new run and to the run's stored
+    settings on resume; values given here replace them (and are stored)."""
     import torch
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.vec_env import VecNormalize
@@ -156,18 +288,34 @@ def train(
     # small MLPs: one intra-op thread is fastest and leaves the other cores to the simulators
     torch.set_num_threads(int(os.environ.get("OCULOMOTOR_TORCH_THREADS", "1")))
 
+    given = {"eval_freq": eval_freq, "eval_episodes": eval_episodes, "checkpoint_freq": checkpoint_freq}
+    for k, v in given.items():
+        if v is not None:
+            _check_positive_int(k, v)
+    if n_envs is not None:
+        _check_positive_int("n_envs", n_envs)
+    if timesteps is not None:
+        _check_positive_int("timesteps", timesteps)
     classes = {"ppo": PPO, "sac": SAC}
     t_start = time.time()
     if resume is not None:
         out = Path(resume)
-        meta = json.loads((out / "meta.json").read_text())
+        meta_path = out / "meta.json"
+        try:
+            meta = json.loads(meta_path.read_text())
+        except FileNotFoundError:
+            raise ValueError(f"{meta_path} is missing: {out} is not a training run") from None
+        except (OSError, UnicodeDecodeError, ValueError) as e:
+            raise ValueError(f"{meta_path}: corrupt ({e})") from None
         algo, env_id, seed = meta["algo"], meta["env_id"], meta["seed"]
         harness, algo_kwargs = meta["harness"], meta["algo_kwargs"]
-        latest = json.loads((out / "latest.json").read_text())
+        if algo not in classes:
+            raise ValueError(f"{meta_path}: algo = {algo!r}; allowed: {list(ALGOS)}")
         total = int(timesteps) if timesteps is not None else int(meta["total_timesteps"])
         meta["total_timesteps"] = total
-        meta["finished"] = False  # until this continuation completes
-        meta.setdefault("resumed", []).append({"from_timesteps": latest["timesteps"], "command": command or " ".join(sys.argv)})
+        settings = {**DEFAULT_SETTINGS, **meta.get("settings", {})}
+        settings.update({k: v for k, v in given.items() if v is not None})
+        leg = len(meta.get("resumed", [])) + 1
     else:
         if task not in TASKS:
             raise ValueError(f"task = {task!r}; allowed: {sorted(TASKS)}")
@@ -178,40 +326,50 @@ def train(
         harness["env_kwargs"].update(env_kwargs_override or {})
         if n_envs is not None:
             harness["n_envs"] = int(n_envs)
+        if vec is not None:
+            harness["vec"] = vec
         total = int(timesteps) if timesteps is not None else harness["n_timesteps"]
         out = Path(out or f"runs/{task}_{algo}_seed{seed}")
         out.mkdir(parents=True, exist_ok=True)
+        settings = {**DEFAULT_SETTINGS, **{k: v for k, v in given.items() if v is not None}}
         meta = {
             "algo": algo, "env_id": env_id, "task": task, "seed": seed, "harness": harness, "algo_kwargs": algo_kwargs,
             "env_kwargs": harness["env_kwargs"], "total_timesteps": total, "timesteps_done": 0, "wall_s": 0.0,
             "command": command or " ".join(sys.argv), "config": str(config or CONFIG_DIR / f"{algo}.yml"),
             "versions": _versions(),
         }
-        _atomic_json(out / "meta.json", meta)
-        latest = None
+        leg = 0
     if total <= 0:
         raise ValueError(f"timesteps must be positive, got {total}")
+    settings["progress"] = bool(progress)
+    meta["settings"] = {k: settings[k] for k in DEFAULT_SETTINGS}
 
-    if vec is not None and resume is None:
-        harness["vec"] = vec
-    venv = make_envs(env_id, harness["env_kwargs"], harness["n_envs"], seed, harness.get("vec", "auto"))
+    leg_seed = int(seed) + SEED_STRIDE * leg
+    venv = make_envs(env_id, harness["env_kwargs"], harness["n_envs"], leg_seed, harness.get("vec", "auto"))
     norm = harness["normalize"]
-    if latest is not None:
-        venv = VecNormalize.load(str(out / latest["vecnormalize"]), venv) if latest.get("vecnormalize") else venv
-        model = classes[algo].load(str(out / latest["model"]), env=venv, tensorboard_log=str(out / "tb"))
-        done_before = model.num_timesteps
+    if resume is not None:
+        model, venv, done_before, ckpt = _resume_from(out, classes[algo], venv, norm, leg_seed, harness, algo_kwargs,
+                                                      trust)
+        meta["finished"] = False  # until this continuation completes
+        meta.setdefault("resumed", []).append({"from_timesteps": done_before, "checkpoint": str(ckpt.relative_to(out)),
+                                               "seed": leg_seed, "command": command or " ".join(sys.argv)})
     else:
         if norm:
             venv = VecNormalize(venv, **(norm if isinstance(norm, dict) else {}))
         model = classes[algo](harness["policy"], venv, seed=seed, verbose=0, tensorboard_log=str(out / "tb"), **algo_kwargs)
         done_before = 0
+    wall_before = float(meta.get("wall_s", 0.0) or 0.0)
+    _atomic_json(out / "meta.json", meta)
     remaining = total - done_before
     if remaining <= 0:
+        venv.close()
         print(f"{out}: already trained {done_before} of {total} steps")
         return out
 
-    checkpoint = AtomicCheckpoint(out, checkpoint_freq, meta)
-    evaluator = PhysiologicalEval(out, env_id, harness["env_kwargs"], eval_freq, eval_episodes, seed=10_000 + seed)
+    checkpoint = AtomicCheckpoint(out, settings["checkpoint_freq"], meta)
+    checkpoint.wall_clock = (wall_before, t_start)  # meta.json's wall_s stays right after a kill
+    evaluator = PhysiologicalEval(out, env_id, harness["env_kwargs"], settings["eval_freq"], settings["eval_episodes"],
+                                  seed=10_000 + seed)
     callbacks = [checkpoint, evaluator]
     if progress:
         callbacks.append(Progress(total, done_before, evaluator))
@@ -222,7 +380,7 @@ def train(
     previous = signal.signal(signal.SIGTERM, on_term)
     interrupted = completed = False
     try:
-        model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=latest is None,
+        model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=resume is None,
                     tb_log_name="run", progress_bar=False)
         completed = True
     except KeyboardInterrupt:
@@ -230,7 +388,7 @@ def train(
     finally:
         signal.signal(signal.SIGTERM, previous)
         checkpoint.save_now(model)
-        meta["wall_s"] = meta.get("wall_s", 0.0) + time.time() - t_start
+        meta["wall_s"] = wall_before + time.time() - t_start
         meta["timesteps_done"] = int(model.num_timesteps)
         if completed:
             save_pair(model, model.get_vec_normalize_env(), out / "final", "model", "vecnormalize")

@@ -370,7 +370,7 @@ def _env_task(env_id: str) -> str | None:
 
 
 def make_policy(policy: str, task: str | None, seed: int, env_kwargs: dict | None = None,
-                controller_kwargs: dict | None = None):
+                controller_kwargs: dict | None = None, trust: bool = False):
     """(policy object, env, task, env_id, env_kwargs, agent info or None) for a policy name or path."""
     import gymnasium as gym
 
@@ -389,7 +389,7 @@ def make_policy(policy: str, task: str | None, seed: int, env_kwargs: dict | Non
             raise ValueError(f"policy = {policy!r} is neither one of {', '.join(BUILTIN_POLICIES)} nor an existing path")
         from agents import load_policy
 
-        agent = load_policy(policy)
+        agent = load_policy(policy, trust=trust)
         env_id, kwargs = agent.env_id, {**agent.env_kwargs, **(env_kwargs or {})}
         agent_task = _env_task(env_id)
         if agent_task is None:
@@ -444,7 +444,7 @@ def jsonable(x):
 
 def evaluate(policy: str = "qp", task: str | None = None, episodes: int = 100, seed: int = 0,
              out: str | Path | None = None, *, env_kwargs: dict | None = None, controller_kwargs: dict | None = None,
-             progress: bool = True, figures: bool = True) -> dict:
+             progress: bool = True, figures: bool = True, trust: bool = False) -> dict:
     """Run ``episodes`` seeded episodes of ``policy`` and return (and, with ``out``, write) the metrics."""
     import mujoco
 
@@ -454,7 +454,7 @@ def evaluate(policy: str = "qp", task: str | None = None, episodes: int = 100, s
         raise ValueError(f"seed = {seed!r}; need an integer >= 0")
     episodes, seed = int(episodes), int(seed)
     t0 = time.perf_counter()
-    pol, env, task, env_id, kwargs, agent = make_policy(policy, task, seed, env_kwargs, controller_kwargs)
+    pol, env, task, env_id, kwargs, agent = make_policy(policy, task, seed, env_kwargs, controller_kwargs, trust)
     base = env.unwrapped
     radius = float(getattr(base, "success_radius_deg", 0.5))
     runs = [(seed + i, None) for i in range(episodes)]

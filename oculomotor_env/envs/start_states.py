@@ -95,15 +95,28 @@ def _save(key: str, path: Path) -> None:
         pass  # a read-only home only costs recomputation
 
 
-def ship_default_states(gazes, out_dir: Path | None = None) -> Path:
-    """Compute and write the packaged cache for the default plant (run by developers)."""
+def ship_default_states(gazes, out_dir: Path | None = None, prune: bool = False) -> Path:
+    """Compute and write the settled states of the default plant to ``out_dir``.
+
+    ``out_dir`` defaults to the user cache (never the package's own data at run time: developers
+    pass ``oculomotor_env/data`` explicitly). ``prune`` removes the folder's other
+    ``fixation_states_*.npz`` files, only after this one was written.
+    """
+    gazes = list(gazes)
+    if not gazes:
+        raise ValueError("no gaze to compute: the grid is empty")
     plant = Plant()
     settled_states(plant, gazes, save=False)
     key = model_key(plant)
-    out_dir = out_dir or Path(str(resources.files("oculomotor_env").joinpath("data")))
+    out_dir = Path(out_dir) if out_dir is not None else _cache_dir()
     path = out_dir / f"fixation_states_{key}.npz"
-    for old in out_dir.glob("fixation_states_*.npz"):
-        if old != path:
-            old.unlink()
-    _save(key, path)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    entries = {k[1:]: v for k, v in _MEMORY.items() if k[0] == key}
+    tmp = path.with_name(path.name + f".{os.getpid()}.tmp.npz")
+    np.savez(tmp, gazes=np.array(list(entries)), states=np.array(list(entries.values())))
+    tmp.replace(path)  # errors propagate: the caller asked for this file
+    if prune:
+        for old in out_dir.glob("fixation_states_*.npz"):
+            if old != path:
+                old.unlink()
     return path
