@@ -126,6 +126,8 @@ def load_policy(path: str | Path, trust: bool = False) -> LearnedPolicy:
     env_kwargs = meta.get("env_kwargs", {}) or {}
     try:
         model = _load_model(model_path, meta, env_kwargs, trust)
+    except PolicyRebuildError:
+        raise
     except AgentFileError as e:
         if model_path.parent.name == "final" and (run / "best" / "model.zip").exists():
             raise AgentFileError(f"{e}; the run's final/ is broken: load {run / 'best'} instead") from None

@@ -175,8 +175,9 @@ def build_policy(meta: dict, observation_space, action_space):
     algo_kwargs = dict(meta.get("algo_kwargs") or {})
     policy_kwargs = dict(algo_kwargs.get("policy_kwargs") or {})
     cls = policy_class(algo, (meta.get("harness") or {}).get("policy", "MlpPolicy"))
-    return cls(observation_space, action_space, lambda _: 0.0, use_sde=bool(algo_kwargs.get("use_sde", False)),
-               **policy_kwargs)
+    # off-policy algorithms store use_sde inside policy_kwargs, on-policy ones beside it
+    use_sde = bool(policy_kwargs.pop("use_sde", algo_kwargs.get("use_sde", False)))
+    return cls(observation_space, action_space, lambda _: 0.0, use_sde=use_sde, **policy_kwargs)
 
 
 def load_safe_policy(model_zip: str | Path, meta: dict, observation_space, action_space):

@@ -130,3 +130,240 @@ def test_evaluate_time_limit_follows_episode_duration():
     pol, env, *_ = make_policy("random", "saccade", 0, {"episode_duration": 1.0})
     traj = run_trajectory(env, pol, 0, None)
     assert traj["time_ms"][-1] == pytest.approx(1000.0)
+
+
+# ------------------------------------------------------------------ item 3: agent files run no code
+import json  # noqa: E402
+import os  # noqa: E402
+import shutil  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import warnings  # noqa: E402
+import zipfile  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+PRETRAINED = ROOT / "agents" / "pretrained"
+
+
+class _Payload:
+    """Unpickling this creates the marker file: proof that code ran."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (os.system, (f"touch {self.marker}",))
+
+
+def _copy_agent(tmp_path, task="saccade") -> Path:
+    dst = tmp_path / "agent"
+    shutil.copytree(PRETRAINED / task, dst)
+    return dst
+
+
+def _rewrite_zip(path: Path, replace: dict[str, bytes]) -> None:
+    with zipfile.ZipFile(path) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    members.update(replace)
+    with zipfile.ZipFile(path, "w") as z:
+        for n, data in members.items():
+            z.writestr(n, data)
+
+
+def test_shipped_agents_load_without_any_unpickling(monkeypatch):
+    pytest.importorskip("stable_baselines3")
+    import pickle
+
+    import cloudpickle
+
+    from agents import load_policy
+
+    def refuse(*a, **k):
+        raise AssertionError("pickle used")
+
+    monkeypatch.setattr(pickle, "load", refuse)
+    monkeypatch.setattr(pickle, "loads", refuse)
+    monkeypatch.setattr(cloudpickle, "loads", refuse)
+    for task in ("saccade", "fixation"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # no trust warning either
+            policy = load_policy(PRETRAINED / task)
+        assert not (PRETRAINED / task / "vecnormalize.pkl").exists()
+        assert policy.obs_rms is not None and policy.obs_rms.mean.shape == (45,)
+
+
+def test_pickle_payload_in_model_zip_does_not_run(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import base64
+    import pickle
+
+    from agents import load_policy
+    from agents.safe_io import AgentFileError
+
+    marker = tmp_path / "pwned"
+    payload = pickle.dumps(_Payload(marker))
+    agent = _copy_agent(tmp_path)
+    # 1. a payload in the pickled "data" fields: the safe loader never reads them
+    with zipfile.ZipFile(agent / "model.zip") as z:
+        data = json.loads(z.read("data"))
+    data["observation_space"][":serialized:"] = base64.b64encode(payload).decode()
+    _rewrite_zip(agent / "model.zip", {"data": json.dumps(data).encode()})
+    policy = load_policy(agent)
+    assert policy.predict(np.zeros(45, np.float32))[0].shape == (8,)
+    assert not marker.exists()
+    # 2. a payload as the weights: torch.load(weights_only=True) refuses it
+    _rewrite_zip(agent / "model.zip", {"policy.pth": payload})
+    with pytest.raises(AgentFileError, match="model.zip: unreadable model file"):
+        load_policy(agent)
+    assert not marker.exists()
+
+
+def test_pickled_vecnormalize_needs_trust(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import pickle
+
+    from agents import load_policy
+    from agents.safe_io import UnsafeAgentError
+
+    marker = tmp_path / "pwned"
+    agent = _copy_agent(tmp_path)
+    (agent / "vecnormalize.npz").unlink()
+    (agent / "vecnormalize.pkl").write_bytes(pickle.dumps(_Payload(marker)))
+    with pytest.raises(UnsafeAgentError, match=r"vecnormalize.pkl is a pickle, which can run code.*trust=True"):
+        load_policy(agent)
+    assert not marker.exists()
+    with pytest.warns(UserWarning, match="a pickle can run arbitrary code"):
+        with pytest.raises(Exception):  # the payload is not a VecNormalize: it ran, by the user's choice
+            load_policy(agent, trust=True)
+    assert marker.exists()
+
+
+def test_manifest_lists_and_guards_the_shipped_agents(tmp_path, monkeypatch):
+    pytest.importorskip("stable_baselines3")
+    from agents import load_policy
+    from agents import safe_io
+
+    listed = json.loads((PRETRAINED / "MANIFEST.json").read_text())["files"]
+    for task in ("saccade", "fixation"):
+        for f in ("model.zip", "vecnormalize.npz", "meta.json"):
+            assert listed[f"{task}/{f}"] == safe_io.sha256(PRETRAINED / task / f)
+    bad = dict(listed, **{"saccade/model.zip": "0" * 64})
+    fake = tmp_path / "MANIFEST.json"
+    fake.write_text(json.dumps({"algorithm": "sha256", "files": bad}))
+    monkeypatch.setattr(safe_io, "MANIFEST", fake)
+    with pytest.raises(safe_io.AgentIntegrityError, match="saccade/model.zip has SHA-256 .* the manifest says 0000"):
+        load_policy(PRETRAINED / "saccade")
+
+
+# ------------------------------------------------------------------ item 5: broken agent files are named
+def test_broken_agent_files_are_named(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from agents import load_policy
+    from agents.safe_io import AgentFileError
+
+    run = tmp_path / "run"
+    for sub in ("final", "best"):
+        shutil.copytree(PRETRAINED / "fixation", run / sub)
+    shutil.copy(PRETRAINED / "fixation" / "meta.json", run / "meta.json")
+    data = (run / "final" / "model.zip").read_bytes()
+    (run / "final" / "model.zip").write_bytes(data[: len(data) // 2])
+    with pytest.raises(AgentFileError, match=r"final/model.zip: unreadable.*final/ is broken: load .*best instead"):
+        load_policy(run)
+    norm = run / "best" / "vecnormalize.npz"
+    norm.write_bytes(norm.read_bytes()[:100])
+    with pytest.raises(AgentFileError, match=r"best/vecnormalize.npz: unreadable normalisation statistics"):
+        load_policy(run / "best" / "model.zip")
+    shutil.rmtree(run / "final")
+    shutil.rmtree(run / "best")
+    (run / "latest.json").write_text("{not json")
+    with pytest.raises(AgentFileError, match=r"latest.json: corrupt JSON"):
+        load_policy(run)
+
+
+# ------------------------------------------------------------------ items 6, 8: CLI errors before the work
+def _cli(*args, cwd=ROOT, env=None):
+    return subprocess.run([sys.executable, "-m", "oculomotor_env.cli", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=300, env=env)
+
+
+def _one_line_error(r, *needles):
+    assert r.returncode == 2, r.stdout + r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), r.stderr
+    assert "Traceback" not in r.stderr and r.stdout == ""
+    for n in needles:
+        assert n in lines[0]
+
+
+def test_cli_output_location_checked_before_the_work(tmp_path):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    cases = [
+        (["evaluate", "--episodes", "200", "--out", str(a_file)], "exists and is not a folder"),
+        (["evaluate", "--out", str(a_file / "sub")], "is a file, not a folder"),
+        (["bench", "--quick", "--out", str(a_file)], "exists and is not a folder"),
+        (["reproduce", "--out", str(a_file)], "exists and is not a folder"),
+        (["tune-pulleys", "--out", str(a_file)], "exists and is not a folder"),
+        (["tune-pulleys", "--out", str(tmp_path / "t"), "--write-params", str(tmp_path)], "is a folder"),
+        (["compare", str(tmp_path), "--out", str(a_file)], "exists and is not a folder"),
+        (["record", "--out", str(tmp_path)], "is a folder; give a file path"),
+        (["record", "--out", str(a_file / "v.mp4")], "is a file, not a folder"),
+        (["model", "export", str(a_file / "m.xml")], "is a file, not a folder"),
+        (["train", "--task", "fixation", "--out", str(a_file)], "exists and is not a folder"),
+        (["train", "--resume", str(a_file)], "not a folder"),
+        (["cache-start-states", "--out", str(a_file)], "exists and is not a folder"),
+    ]
+    for args, needle in cases:
+        _one_line_error(_cli(*args), needle, str(a_file) if "a_file" in " ".join(args) else "")
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root ignores folder permissions")
+def test_cli_read_only_output_folder(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        _one_line_error(_cli("evaluate", "--episodes", "1", "--out", str(ro / "x")), "cannot write there")
+    finally:
+        ro.chmod(0o700)
+
+
+def test_cli_unwritable_output_is_one_line_even_for_root(tmp_path):
+    # /proc is not writable by anyone: a folder under it cannot be created
+    _one_line_error(_cli("evaluate", "--episodes", "1", "--out", "/proc/oculomotor_test"), "cannot write there")
+
+
+def test_cli_bad_params_file_is_one_line(tmp_path):
+    bad = tmp_path / "p.toml"
+    bad.write_bytes(b"\xff\xfe")
+    _one_line_error(_cli("model", "info", "--params", str(bad)), "not a UTF-8 text file")
+    _one_line_error(_cli("model", "info", "--params", str(tmp_path)), "is a directory")
+
+
+def test_cli_train_frequencies_validated():
+    for flag in ("--eval-freq", "--checkpoint-freq", "--eval-episodes"):
+        _one_line_error(_cli("train", "--task", "fixation", flag, "0"), flag)
+
+
+def test_cli_json_and_markdown_are_exclusive():
+    r = _cli("model", "info", "--json", "--markdown")
+    assert r.returncode == 2 and "not allowed with argument" in r.stderr
+
+
+def test_cache_start_states_validates_and_never_touches_the_packaged_data(tmp_path):
+    from agents.safe_io import sha256
+
+    data = ROOT / "oculomotor_env" / "data"
+    before = {p.name: sha256(p) for p in data.glob("*.npz")}
+    assert before
+    env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path / "cache"))
+    for grid in ("-5", "0"):
+        _one_line_error(_cli("cache-start-states", "--grid", grid, env=env), "--grid")
+    r = _cli("cache-start-states", "--range", "0", env=env)  # one state, into the user cache
+    assert r.returncode == 0, r.stderr
+    written = list((tmp_path / "cache" / "oculomotor_env").glob("fixation_states_*.npz"))
+    assert len(written) == 1
+    with np.load(written[0]) as z:
+        assert [0.0, 0.0] in z["gazes"].tolist() and np.isfinite(z["states"]).all()
+    assert {p.name: sha256(p) for p in data.glob("*.npz")} == before

@@ -113,12 +113,29 @@ def save_pair(model, venv, folder: Path, stem_model: str, stem_norm: str) -> tup
         _fsync(tmp_n)
         _fsync(tmp_p)
     _fsync(tmp_m)
+    _test_pause(folder)
     # the model is renamed last: a checkpoint whose .zip exists has its statistics beside it
     if venv is not None:
         tmp_n.replace(n_path)
         tmp_p.replace(p_path)
     tmp_m.replace(m_path)
     return m_path, n_path
+
+
+_SAVES = [0]
+
+
+def _test_pause(folder: Path) -> None:
+    """Tests only: with OCULOMOTOR_TEST_PAUSE_IN_SAVE=k, the k-th save stops here, between writing
+    its temporary files and renaming them, after touching ``<folder>/.save_paused`` (the kill
+    test SIGKILLs the process in this window)."""
+    k = os.environ.get("OCULOMOTOR_TEST_PAUSE_IN_SAVE")
+    if not k:
+        return
+    _SAVES[0] += 1
+    if _SAVES[0] == int(k):
+        (folder / ".save_paused").touch()
+        time.sleep(600)
 
 
 def _fsync(path: Path) -> None:
