@@ -367,3 +367,62 @@ def test_cache_start_states_validates_and_never_touches_the_packaged_data(tmp_pa
     with np.load(written[0]) as z:
         assert [0.0, 0.0] in z["gazes"].tolist() and np.isfinite(z["states"]).all()
     assert {p.name: sha256(p) for p in data.glob("*.npz")} == before
+
+
+# ------------------------------------------------------------------ item 10: smaller input checks
+def test_huge_finite_actions_are_clipped_in_single_and_batched_envs():
+    from oculomotor_env.envs import SaccadeEnv
+    from oculomotor_env.envs.vector import SaccadeVectorEnv
+
+    huge = np.full(8, 1e300)
+    huge[::2] = -1e300
+    env = SaccadeEnv(action_mode="symmetric")
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(huge)
+    venv = SaccadeVectorEnv(1, action_mode="symmetric")
+    venv.reset(seed=0)
+    venv.step(huge[None])
+    expected = np.where(huge > 0, 1.0, 0.0)
+    assert np.array_equal(env.plant.innervation, expected)
+    assert np.array_equal(venv.envs[0].plant.innervation, expected)
+
+
+@pytest.mark.parametrize("action", [np.full(8, 0.5 + 0.1j), ["0.5"] * 8, "01234567", np.array([object()] * 8)])
+def test_non_real_actions_are_rejected(action):
+    from oculomotor_env.envs import FixationEnv
+    from oculomotor_env.envs.vector import FixationVectorEnv
+
+    env = FixationEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action must be real numbers"):
+        env.step(action)
+    venv = FixationVectorEnv(1)
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match="action must be real numbers"):
+        venv.step([action] if not isinstance(action, np.ndarray) else action[None])
+
+
+def test_env_argument_errors_are_named():
+    from oculomotor_env.envs import FixationEnv, SaccadeEnv
+
+    env = SaccadeEnv()
+    with pytest.raises(RuntimeError, match=r"step\(\) before reset\(\)"):
+        env.step(np.zeros(8, np.float32))
+    with pytest.raises(ValueError, match="shorter than one control interval"):
+        FixationEnv(episode_duration=0.01, control_interval=0.02, success_hold_s=0.0)
+    for bad in (0, -5, 2.5):
+        with pytest.raises(ValueError, match=r"width = .* need an integer number of pixels"):
+            FixationEnv(render_mode="rgb_array", width=bad)
+
+
+def test_training_in_unit_action_mode_warns(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from training.train import train
+
+    with pytest.warns(UserWarning, match="action_mode='unit'"):
+        train(task="fixation", env_kwargs_override={"action_mode": "unit"}, timesteps=1, out=tmp_path / "r",
+              eval_freq=10**9, checkpoint_freq=10**9, progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)  # the configs' symmetric mode: no warning
+        train(task="fixation", timesteps=1, out=tmp_path / "s", eval_freq=10**9, checkpoint_freq=10**9,
+              progress=False)

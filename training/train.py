@@ -346,6 +346,12 @@ def train(
         if vec is not None:
             harness["vec"] = vec
         total = int(timesteps) if timesteps is not None else harness["n_timesteps"]
+        if harness["env_kwargs"].get("action_mode", "unit") == "unit":
+            import warnings
+
+            warnings.warn("action_mode='unit' ([0, 1]) with stable-baselines3: its Gaussian policies start centred "
+                          "at 0, so half of every early action is clipped to 0; the configs use "
+                          "action_mode='symmetric' ([-1, 1])", UserWarning, stacklevel=2)
         out = Path(out or f"runs/{task}_{algo}_seed{seed}")
         out.mkdir(parents=True, exist_ok=True)
         settings = {**DEFAULT_SETTINGS, **{k: v for k, v in given.items() if v is not None}}

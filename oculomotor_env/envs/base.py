@@ -217,10 +217,16 @@ class OculomotorEnv(gym.Env):
             raise ValueError(f"observation_mode = {observation_mode!r}; allowed: 'flat' or 'dict'")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r}; allowed: {self.metadata['render_modes']} or None")
+        for name, px in (("width", width), ("height", height)):
+            if isinstance(px, bool) or not isinstance(px, (int, np.integer)) or not 1 <= px <= 8192:
+                raise ValueError(f"{name} = {px!r}; need an integer number of pixels in [1, 8192]")
         self.plant = Plant(params)
         self.n_substeps = max(1, int(round(control_interval / self.plant.dt)))
         self.control_interval = self.n_substeps * self.plant.dt
         self.max_steps = int(round(episode_duration / self.control_interval))
+        if self.max_steps < 1:
+            raise ValueError(f"episode_duration = {episode_duration!r} s is shorter than one control interval "
+                             f"({self.control_interval:g} s); need episode_duration >= control_interval")
         self.episode_duration = self.max_steps * self.control_interval
         self.action_mode, self.observation_mode = action_mode, observation_mode
         self.weights = dict(gaze=w_gaze, effort=w_effort, hold_velocity=w_hold_velocity, torsion=w_torsion,
@@ -284,6 +290,8 @@ class OculomotorEnv(gym.Env):
     def step(self, action):
         # The hot path: index arrays are precomputed in __init__; readouts come straight from
         # MjData views (no property chains, no repeated kinematics).
+        if self._last_obs is None:
+            raise RuntimeError("step() before reset(): call env.reset() first")
         a = self._to_innervation(action)
         self._v_ctrl[:8] = a
         diverged = False
@@ -310,10 +318,12 @@ class OculomotorEnv(gym.Env):
 
     # ------------------------------------------------------------------ pieces
     def _to_innervation(self, action) -> np.ndarray:
+        if type(action) is not np.ndarray or action.dtype.kind != "f":
+            check_real_action(action)
         a = np.array(action, dtype=float)  # a copy: the caller's array is never modified
         if a.shape != (8,):
             raise ValueError(f"action must have shape (8,) in the order {list(STRANDS)}, got shape {a.shape}")
-        if not math.isfinite(a @ a):
+        if not np.isfinite(a).all():  # (not a @ a: that overflows, with a warning, for huge finite values)
             raise ValueError(f"action contains NaN or inf for {[STRANDS[i] for i in np.flatnonzero(~np.isfinite(a))]}")
         if self._symmetric:
             a += 1.0
@@ -523,6 +533,13 @@ class OculomotorEnv(gym.Env):
 
     def _set_task_state(self, state: dict) -> None:
         pass
+
+
+def check_real_action(action) -> None:
+    """ValueError unless ``action`` holds real numbers (bool, int or float; not complex, str, object)."""
+    kind = np.asarray(action).dtype.kind if not isinstance(action, (str, bytes)) else "U"
+    if kind not in "biuf":
+        raise ValueError(f"action must be real numbers, got {type(action).__name__} of dtype kind {kind!r}: {action!r}")
 
 
 def _check_range(name: str, value, lo: float, hi: float) -> None:

@@ -40,6 +40,7 @@ from oculomotor_env.envs.base import (
     _O_GAZE,
     _O_PULLEY,
     OBS_BOUND,
+    check_real_action,
     REWARD_TERMS,
     gaze_error_deg,
     nonlinear_entries,
@@ -182,6 +183,8 @@ class OculomotorVectorEnv(gym.vector.VectorEnv):
 
     def step(self, actions):
         N = self.num_envs
+        if type(actions) is not np.ndarray or actions.dtype.kind != "f":
+            check_real_action(actions)
         a = np.array(actions, dtype=float)
         if a.shape != (N, 8):
             raise ValueError(f"actions must have shape ({N}, 8), got {a.shape}")
