@@ -44,6 +44,15 @@ def _index(ids) -> slice | np.ndarray:
     return ids
 
 
+def _concurrent_use():
+    raise RuntimeError(
+        "this Plant (or the env around it) is being stepped from two threads at once; a Plant and a "
+        "single env are not thread-safe (concurrent MuJoCo steps on one MjData crash the process): "
+        "give each thread its own env, or use the batched vector env (oculomotor_env.envs.vector), "
+        "which runs its plants on threads safely"
+    )
+
+
 def _check_step_count(n) -> int:
     """``n`` as a Python int >= 1, or ``ValueError`` (0, negatives, 2.5, True, strings)."""
     if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)):
@@ -87,6 +96,7 @@ class Plant:
         if overrides:
             params = params.with_overrides(overrides)
         self.params = params
+        self._busy = False  # set while MuJoCo steps (cheap detection of concurrent use)
         self.plant_model: PlantModel = build_plant_model(params)
         self.model = self.plant_model.model
         self.data = mujoco.MjData(self.model)
@@ -174,12 +184,18 @@ class Plant:
         """
         if type(n) is not int or n < 1:
             n = _check_step_count(n)
+        if self._busy:
+            _concurrent_use()
+        self._busy = True  # MuJoCo releases the GIL while it steps: a second thread sees the flag
         m, d = self.model, self.data
         t_expected = d.time + n * self.dt
-        mujoco.mj_step2(m, d)
-        if n > 1:
-            mujoco.mj_step(m, d, n - 1)
-        mujoco.mj_step1(m, d)
+        try:
+            mujoco.mj_step2(m, d)
+            if n > 1:
+                mujoco.mj_step(m, d, n - 1)
+            mujoco.mj_step1(m, d)
+        finally:
+            self._busy = False
         # MuJoCo checks qpos, qvel and qacc every step (non-finite or huge -> warning + reset)
         if abs(d.time - t_expected) > 0.5 * self.dt or self._warning_count() != self._warnings_at_reset:
             self._raise_divergence()
@@ -216,6 +232,8 @@ class Plant:
         velocities, tube and follower displacements are zero; innervation (default 0) and
         activation (default = innervation) are set as given.
         """
+        if self._busy:
+            _concurrent_use()
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self.diverged = False
@@ -246,6 +264,8 @@ class Plant:
 
     def set_state(self, state: np.ndarray) -> None:
         """Restore a state from :meth:`get_state`; readouts are refreshed."""
+        if self._busy:
+            _concurrent_use()
         state = np.asarray(state, dtype=float)
         size = mujoco.mj_stateSize(self.model, _STATE)
         if state.shape != (size,):

@@ -426,3 +426,13 @@ def test_training_in_unit_action_mode_warns(tmp_path):
         warnings.simplefilter("error", UserWarning)  # the configs' symmetric mode: no warning
         train(task="fixation", timesteps=1, out=tmp_path / "s", eval_freq=10**9, checkpoint_freq=10**9,
               progress=False)
+
+
+# ------------------------------------------------------------------ item 11: one env, two threads
+def test_two_threads_on_one_env_raise_instead_of_crashing():
+    script = (ROOT / "tests" / "_two_threads.py")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert r.returncode == 0, f"rc {r.returncode} (negative: killed by a signal)\n{r.stderr[-2000:]}"
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["errors"] >= 1 and "not thread-safe" in out["message"]
+    assert out["finite"]
