@@ -436,3 +436,44 @@ def test_two_threads_on_one_env_raise_instead_of_crashing():
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert out["errors"] >= 1 and "not thread-safe" in out["message"]
     assert out["finite"]
+
+
+# ------------------------------------------------------------------ item 7: shipped start states on any MuJoCo
+def test_start_state_key_ignores_the_mujoco_version(monkeypatch):
+    import mujoco
+
+    from oculomotor_env.envs import start_states as ss
+
+    plant = Plant()
+    key = ss.model_key(plant)
+    assert (ROOT / "oculomotor_env" / "data" / f"fixation_states_{key}.npz").exists()
+    monkeypatch.setattr(mujoco, "__version__", "4.1.0")
+    assert ss.model_key(plant) == key
+
+
+def test_shipped_states_under_another_key_are_verified_then_used(tmp_path, monkeypatch):
+    from oculomotor_env.envs import start_states as ss
+
+    shipped = next((ROOT / "oculomotor_env" / "data").glob("fixation_states_*.npz"))
+    data = tmp_path / "data"
+    data.mkdir()
+    shutil.copy(shipped, data / "fixation_states_0123456789abcdef.npz")  # as if written by another MuJoCo
+    monkeypatch.setattr(ss, "_files", lambda key: [data / f"fixation_states_{key}.npz", tmp_path / "none.npz"])
+    monkeypatch.setattr(ss, "_MEMORY", {})
+    monkeypatch.setattr(ss, "_VERIFIED", {})
+    computed = []
+
+    def fake_compute(plant, gaze):
+        computed.append(gaze)
+        return plant.get_state()
+
+    monkeypatch.setattr(ss, "compute_settled_state", fake_compute)
+    got = ss.settled_states(Plant(), [(0.0, 0.0), (10.0, 5.0)], save=False)
+    assert computed == [] and len(got) == 2  # verified: used as they are
+    with np.load(shipped) as z:
+        i = int(np.flatnonzero((z["gazes"] == [10.0, 5.0]).all(axis=1))[0])
+        assert np.array_equal(got[(10.0, 5.0)], z["states"][i])
+    # a different plant: its settled states differ, the check fails, the states are computed
+    other = Plant(overrides={"pulleys.LR.outer_prestrain": 0.3})
+    ss.settled_states(other, [(0.0, 0.0)], save=False)
+    assert computed == [(0.0, 0.0)]

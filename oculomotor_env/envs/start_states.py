@@ -3,8 +3,13 @@
 Saccade-v0 starts every episode in one of these (not with zero activations). Computing one
 costs about a second (0.3 s of QP fixation), so they are cached: in memory per process, on disk
 under ``$XDG_CACHE_HOME/oculomotor_env`` (or ``~/.cache``), and shipped for the default plant in
-``oculomotor_env/data/``. A cache entry is keyed by a hash of the compiled model and the MuJoCo
-version, so a changed parameter never reuses a stale state.
+``oculomotor_env/data/``. A cache entry is keyed by what determines the states: a hash of the
+compiled model (its MJCF) and :data:`CONTROLLER_VERSION`, so a changed parameter never reuses a
+stale state. The MuJoCo version is not part of the key (issue 13, item 7: with it, every MuJoCo
+release the package allows ignored the shipped states and spent minutes recomputing them).
+Instead, shipped states whose file key does not match (another MuJoCo version wrote the XML, or
+the key recipe changed) are *verified* before use: one state is re-settled for
+:data:`VERIFY_S` by the same controller and must stay put (:func:`verify_states`).
 """
 
 from __future__ import annotations
@@ -14,19 +19,51 @@ import os
 from importlib import resources
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from oculomotor_env.plant import Plant
 
 SETTLE_S = 0.3
+# bump when the fixation controller (agents/qp.py) or compute_settled_state changes its result
+CONTROLLER_VERSION = "qp-fixation-v1"
+VERIFY_S = 0.05  # re-settling time of the check of a shipped state
+VERIFY_TOL_DEG = 0.01  # allowed gaze drift (deg) over VERIFY_S
+VERIFY_TOL_ACT = 1e-3  # allowed activation change over VERIFY_S
 _MEMORY: dict[tuple[str, float, float], np.ndarray] = {}
+_VERIFIED: dict[tuple[str, str], bool] = {}
 
 
 def model_key(plant: Plant) -> str:
+    """Hash of the compiled model and the controller (not of the MuJoCo version)."""
     h = hashlib.sha256(plant.plant_model.to_xml().encode())
-    h.update(mujoco.__version__.encode())
+    h.update(CONTROLLER_VERSION.encode())
     return h.hexdigest()[:16]
+
+
+def verify_states(plant: Plant, gazes, states) -> bool:
+    """Whether a stored state is settled for ``plant``: re-run the fixation controller from the
+    state nearest primary position for VERIFY_S; gaze and activations must not move."""
+    from agents.qp import QPController
+
+    gazes, states = np.asarray(gazes, float), np.asarray(states, float)
+    if states.ndim != 2 or len(states) == 0 or states.shape[1] != plant.get_state().size:
+        return False
+    i = int(np.argmin(np.linalg.norm(gazes, axis=1)))
+    snapshot = plant.get_state()
+    try:
+        plant.set_state(states[i])
+        gaze0, act0 = plant.fick_deg[:2].copy(), plant.activation.copy()
+        ctrl = QPController(plant)
+        ctrl.fixate(tuple(gazes[i]))
+        for _ in range(int(round(VERIFY_S / ctrl.control_interval))):
+            ctrl.step()
+        ok = (np.abs(plant.fick_deg[:2] - gaze0).max() <= VERIFY_TOL_DEG
+              and np.abs(plant.activation - act0).max() <= VERIFY_TOL_ACT)
+    except Exception:  # noqa: BLE001  (a state that cannot even be simulated is not a settled state)
+        ok = False
+    finally:
+        plant.set_state(snapshot)
+    return bool(ok)
 
 
 def _cache_dir() -> Path:
@@ -39,12 +76,34 @@ def _files(key: str) -> list[Path]:
     return [shipped / f"fixation_states_{key}.npz", _cache_dir() / f"fixation_states_{key}.npz"]
 
 
-def _load_disk(key: str) -> None:
+def _read(f: Path):
+    try:
+        with np.load(f, allow_pickle=False) as z:
+            return z["gazes"], z["states"]
+    except (OSError, ValueError, KeyError, EOFError):
+        return None  # a corrupt cache file only costs recomputation
+
+
+def _load_disk(key: str, plant: Plant | None = None) -> None:
+    found = False
     for f in _files(key):
-        if f.exists():
-            with np.load(f) as z:
-                for g, s in zip(z["gazes"], z["states"]):
-                    _MEMORY.setdefault((key, float(g[0]), float(g[1])), s)
+        if f.exists() and (data := _read(f)) is not None:
+            found = True
+            for g, s in zip(*data):
+                _MEMORY.setdefault((key, float(g[0]), float(g[1])), s)
+    if found or plant is None:
+        return
+    # no file for this key: a shipped file written under another key may still hold this
+    # model's states (e.g. another MuJoCo version); use it only if one of its states verifies
+    shipped = _files(key)[0].parent
+    for f in sorted(shipped.glob("fixation_states_*.npz")):
+        ok = _VERIFIED.get((key, f.name))
+        if ok is None and (data := _read(f)) is not None:
+            ok = _VERIFIED[(key, f.name)] = verify_states(plant, *data)
+        if ok:
+            for g, s in zip(*_read(f)):
+                _MEMORY.setdefault((key, float(g[0]), float(g[1])), s)
+            return
 
 
 def compute_settled_state(plant: Plant, gaze_deg) -> np.ndarray:
@@ -65,7 +124,7 @@ def settled_states(plant: Plant, gazes, save: bool = True) -> dict[tuple[float, 
     """States for every gaze (h, v) in deg, from the caches or computed (then cached)."""
     key = model_key(plant)
     if not any(k[0] == key for k in _MEMORY):
-        _load_disk(key)
+        _load_disk(key, plant)
     out, missing = {}, []
     for g in gazes:
         g = (float(g[0]), float(g[1]))
