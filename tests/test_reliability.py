@@ -19,7 +19,7 @@ from oculomotor_env.params import load_params
         ({"muscles.SR.pulley": [1.0, 1.0, 1.0]}, ["muscles.SR.pulley", "globe.radius"]),  # inside the globe
         ({"muscles.MR.pulley": [-5.0, 12.0, 0.1]}, ["muscles.MR.pulley", "pulleys.MR.radius"]),  # tube wall in the globe
         ({"muscles.IO.insertion": [-14.0, -14.0, 0.0]}, ["muscles.IO.insertion", "globe.radius"]),  # off the sphere
-        ({"globe.radius": 6.0}, ["insertion", "globe.radius"]),
+        ({"globe.radius": 8.0}, ["insertion", "globe.radius"]),
         ({"muscles.MR.pulley": [-20.0, 0.0, 0.1]}, ["muscles.MR.pulley", "visual (x) axis"]),
         ({"muscles.SR.origin": [20.0, 3.0, 14.0]}, ["muscles.SR.origin", "turns by"]),  # path folds back
     ],

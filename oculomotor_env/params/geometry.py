@@ -10,7 +10,8 @@ Rules (distances in mm, file units; ``R`` = ``globe.radius``):
 * origin, pulley and insertion of a muscle are at least :data:`MIN_SEPARATION_MM` apart;
 * the origin and the pulley lie outside the globe, at least :data:`MIN_CLEARANCE_MM` beyond ``R``;
   a pulley tube (LR, MR) keeps its wall (pulley distance minus ``pulleys.<M>.radius``) outside too;
-* the insertion lies on the globe: ``| |insertion| - R | <= INSERTION_TOLERANCE_MM``;
+* the insertion lies on the globe: ``| |insertion| - R | <= INSERTION_TOLERANCE * R`` (25 %: the
+  dataset's insertions are up to 1 mm, 8.5 %, off a 12 mm sphere);
 * the path origin -> pulley -> insertion turns by at most :data:`MAX_TURN_DEG` at the pulley
   (a path folding back on itself has no tube axis);
 * a pulley tube is off the visual axis (its distance from the x axis is at least
@@ -30,7 +31,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 MIN_SEPARATION_MM = 1.0
 MIN_CLEARANCE_MM = 0.5
-INSERTION_TOLERANCE_MM = 2.0
+INSERTION_TOLERANCE = 0.25  # fraction of the globe radius
 MAX_TURN_DEG = 150.0
 _MIN_OUTWARD = 0.05  # |component of the tube's radial direction normal to its axis|, fraction of its length
 
@@ -64,11 +65,12 @@ def validate_geometry(params: "PlantParams") -> None:
                     f"(globe.radius = {radius:g} mm); it must be at least {radius + MIN_CLEARANCE_MM:g} mm away"
                 )
         r_ins = float(np.linalg.norm(pts["insertion"]))
-        if abs(r_ins - radius) > INSERTION_TOLERANCE_MM:
+        tol = INSERTION_TOLERANCE * radius
+        if abs(r_ins - radius) > tol:
             raise ParameterError(
                 f"{fmt('insertion')} is {r_ins:.3g} mm from the globe centre, off the globe surface "
-                f"(globe.radius = {radius:g} mm); allowed: within {INSERTION_TOLERANCE_MM:g} mm of the radius, "
-                f"[{radius - INSERTION_TOLERANCE_MM:g}, {radius + INSERTION_TOLERANCE_MM:g}] mm"
+                f"(globe.radius = {radius:g} mm); allowed: within {INSERTION_TOLERANCE:.0%} of the radius, "
+                f"[{radius - tol:.3g}, {radius + tol:.3g}] mm"
             )
         u_in = (pts["pulley"] - pts["origin"]) / np.linalg.norm(pts["pulley"] - pts["origin"])
         u_out = (pts["insertion"] - pts["pulley"]) / np.linalg.norm(pts["insertion"] - pts["pulley"])
