@@ -299,6 +299,17 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_soak(args) -> int:
+    from oculomotor_env.soak import soak
+
+    summary = soak(args.steps, task=args.task, actions=args.actions, seed=args.seed, out=args.out,
+                   progress=not args.quiet)
+    print(json.dumps({k: v for k, v in summary.items() if k != "first_exceptions" or v}, indent=1))
+    if args.out:
+        print(f"wrote {args.out}", file=sys.stderr)
+    return 0 if summary["ok"] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="oculomotor", description="The bilaminar active-pulley eye plant in MuJoCo.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -402,6 +413,17 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--quiet", action="store_true", help="no progress lines")
     be.set_defaults(func=cmd_bench, outputs=[("out", "dir", "--out")])
 
+    so = sub.add_parser("soak", help="many random or extreme steps, counting NaN, divergences, exceptions and "
+                                     "out-of-space observations (JSON summary; exit 1 if any)")
+    so.add_argument("--steps", type=int, required=True, help="env steps in all")
+    so.add_argument("--task", choices=["fixation", "saccade", "both"], default="both",
+                    help="task; both alternates episodes (default)")
+    so.add_argument("--actions", choices=["random", "extreme", "bang-bang"], default="random")
+    so.add_argument("--seed", type=int, default=0, help="episode i resets with seed S + i; actions from seed S")
+    so.add_argument("--out", default=None, help="write the JSON summary to this file")
+    so.add_argument("--quiet", action="store_true", help="no progress bar")
+    so.set_defaults(func=cmd_soak, outputs=[("out", "file", "--out")])
+
     sim = sub.add_parser("simulate", help="a short open-loop simulation that prints what it did")
     add_params(sim)
     sim.add_argument("--tonic", type=float, default=0.12, help="tonic innervation of all strands, 0-1 (default 0.12)")
@@ -419,6 +441,7 @@ _RANGES = {
     "episodes": (1, 1000, False, ""),
     "fps": (1, 240, False, ""),
     "timesteps": (1, 10**10, False, ""),
+    "steps": (1, 10**10, False, ""),
     "n_envs": (1, 64, False, ""),
     "eval_freq": (1, 10**12, False, ""),
     "eval_episodes": (1, 10**6, False, ""),
