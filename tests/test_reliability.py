@@ -477,3 +477,19 @@ def test_shipped_states_under_another_key_are_verified_then_used(tmp_path, monke
     other = Plant(overrides={"pulleys.LR.outer_prestrain": 0.3})
     ss.settled_states(other, [(0.0, 0.0)], save=False)
     assert computed == [(0.0, 0.0)]
+
+
+def test_unknown_algorithm_is_a_named_error(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from agents import load_policy
+    from agents.safe_io import AgentFileError
+    from training.train import train
+
+    agent = _copy_agent(tmp_path, "fixation")
+    meta = json.loads((agent / "meta.json").read_text())
+    meta["algo"] = "dqn"
+    (agent / "meta.json").write_text(json.dumps(meta))
+    with pytest.raises(AgentFileError, match=r"algo = 'dqn' in meta.json; allowed: \['ppo', 'sac'\]"):
+        load_policy(agent)
+    with pytest.raises(ValueError, match=r"algo = 'dqn'; allowed"):
+        train(task="fixation", algo="dqn", out=tmp_path / "run")
