@@ -132,6 +132,10 @@ def load_policy(path: str | Path, trust: bool = False) -> LearnedPolicy:
         if model_path.parent.name == "final" and (run / "best" / "model.zip").exists():
             raise AgentFileError(f"{e}; the run's final/ is broken: load {run / 'best'} instead") from None
         raise
+    norm = (meta.get("harness") or {}).get("normalize")
+    if norm_path is None and norm and (not isinstance(norm, dict) or norm.get("norm_obs", True)):
+        raise AgentFileError(f"{model_path.parent}: no vecnormalize.npz beside {model_path.name}, but the run "
+                             "normalised its observations; without the statistics the policy would act on wrong inputs")
     obs_rms, clip_obs, eps = None, 10.0, 1e-8
     if norm_path is not None and norm_path.suffix == ".npz":
         s = load_vecnormalize_stats(norm_path)

@@ -538,7 +538,7 @@ def main(argv: list[str] | None = None) -> int:
         if os.environ.get("OCULOMOTOR_DEBUG"):
             raise
         text = str(e).strip().splitlines()[0] if str(e).strip() else ""
-        known = isinstance(e, (ValueError, OSError, RuntimeError, ImportError, KeyError))
+        known = isinstance(e, (ValueError, OSError, RuntimeError, ImportError))  # their messages name the problem
         print(f"error: {text or type(e).__name__}" if known and text else f"error: {type(e).__name__}: {text}",
               file=sys.stderr)
         return 2

@@ -493,3 +493,14 @@ def test_unknown_algorithm_is_a_named_error(tmp_path):
         load_policy(agent)
     with pytest.raises(ValueError, match=r"algo = 'dqn'; allowed"):
         train(task="fixation", algo="dqn", out=tmp_path / "run")
+
+
+def test_missing_normalisation_statistics_are_an_error_not_a_silent_default(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from agents import load_policy
+    from agents.safe_io import AgentFileError
+
+    agent = _copy_agent(tmp_path, "fixation")
+    (agent / "vecnormalize.npz").unlink()
+    with pytest.raises(AgentFileError, match="no vecnormalize.npz beside model.zip, but the run normalised"):
+        load_policy(agent)

@@ -263,7 +263,7 @@ def _resume_from(out: Path, cls, base_venv, norm_settings, seed, harness, algo_k
             model = load_resume_model(cls, model_path, venv, seed, harness, algo_kwargs, str(out / "tb"))
         except UnsafeAgentError:
             raise
-        except (AgentFileError, ValueError, RuntimeError) as e:
+        except (AgentFileError, ValueError, RuntimeError, KeyError, OSError) as e:
             failures.append(f"{model_path}: {e}")
             print(f"warning: cannot resume from {model_path.relative_to(out)} ({e})", file=sys.stderr)
             continue
