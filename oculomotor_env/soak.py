@@ -50,8 +50,9 @@ class _Actions:
 
 
 def soak(steps: int, task: str = "both", actions: str = "random", seed: int = 0, out: str | Path | None = None,
-         progress: bool = True, env_kwargs: dict | None = None) -> dict:
-    """Run ``steps`` env steps and return (and with ``out``, write) the summary."""
+         progress: bool = True, env_kwargs: dict | None = None, write_every_s: float = 60.0) -> dict:
+    """Run ``steps`` env steps and return (and with ``out``, write) the summary; with ``out``, a
+    partial summary (``"complete": false``) is written every ``write_every_s`` seconds."""
     import gymnasium as gym
     import mujoco
 
@@ -78,6 +79,33 @@ def soak(steps: int, task: str = "both", actions: str = "random", seed: int = 0,
             bar = None
     t0 = time.perf_counter()
     done, episode = 0, 0
+
+    def summary_now(complete: bool) -> dict:
+        wall = time.perf_counter() - t0
+        return {
+            "steps": int(done), "steps_requested": int(steps), "complete": complete, "episodes": int(episode),
+            "task": task, "actions": actions, "seed": int(seed), "env_kwargs": dict(env_kwargs or {}),
+            "per_task": per_task, "nan": counts["nan"], "divergences": counts["divergences"],
+            "out_of_space": counts["out_of_space"], "exceptions": counts["exceptions"],
+            "first_exceptions": counts.get("first_exceptions", []),
+            "ok": counts["nan"] == 0 and counts["divergences"] == 0 and counts["out_of_space"] == 0
+            and not counts["exceptions"],
+            "wall_s": wall, "steps_per_s": done / wall if wall > 0 else None,
+            "mujoco_version": mujoco.__version__, "python_version": platform.python_version(),
+            "machine": platform.machine(),
+            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        }
+
+    def write(summary: dict) -> None:
+        if out is None:
+            return
+        path = Path(out)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(summary, indent=1) + "\n")
+        tmp.replace(path)
+
+    next_write = time.perf_counter() + write_every_s
 
     def exception(e: BaseException) -> None:
         name = type(e).__name__
@@ -110,8 +138,12 @@ def soak(steps: int, task: str = "both", actions: str = "random", seed: int = 0,
                     break
                 done += 1
                 per_task[t]["steps"] += 1
-                if bar is not None and done % 1000 == 0:
-                    bar.update(1000)
+                if done % 1000 == 0:
+                    if bar is not None:
+                        bar.update(1000)
+                    if out is not None and time.perf_counter() >= next_write:  # a partial summary survives a kill
+                        write(summary_now(complete=False))
+                        next_write = time.perf_counter() + write_every_s
                 flat = np.asarray(obs, dtype=float)
                 if not (np.isfinite(flat).all() and math.isfinite(reward)):
                     counts["nan"] += 1
@@ -127,23 +159,6 @@ def soak(steps: int, task: str = "both", actions: str = "random", seed: int = 0,
             bar.close()
         for env in envs.values():
             env.close()
-    wall = time.perf_counter() - t0
-    summary = {
-        "steps": int(done), "episodes": int(episode), "task": task, "actions": actions, "seed": int(seed),
-        "env_kwargs": dict(env_kwargs or {}), "per_task": per_task,
-        "nan": counts["nan"], "divergences": counts["divergences"], "out_of_space": counts["out_of_space"],
-        "exceptions": counts["exceptions"], "first_exceptions": counts.get("first_exceptions", []),
-        "ok": counts["nan"] == 0 and counts["divergences"] == 0 and counts["out_of_space"] == 0
-        and not counts["exceptions"],
-        "wall_s": wall, "steps_per_s": done / wall if wall > 0 else None,
-        "mujoco_version": mujoco.__version__, "python_version": platform.python_version(),
-        "machine": platform.machine(),
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-    }
-    if out is not None:
-        out = Path(out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_name(out.name + ".tmp")
-        tmp.write_text(json.dumps(summary, indent=1) + "\n")
-        tmp.replace(out)
+    summary = summary_now(complete=done >= steps)
+    write(summary)
     return summary
