@@ -49,4 +49,4 @@ def test_calibrate_rejects_a_file_as_out(tmp_path, capsys):
     f = tmp_path / "afile"
     f.write_text("x")
     assert main(["calibrate", "--out", str(f), "--budget", "1"]) == 2
-    assert "is a file" in capsys.readouterr().err
+    assert "not a folder" in capsys.readouterr().err
