@@ -25,6 +25,8 @@ def main():
         model, norm = run / latest["model"], run / latest["vecnormalize"]
     else:
         model, norm = run / args.which / "model.zip", run / args.which / "vecnormalize.npz"
+        if not norm.exists() and norm.with_suffix(".pkl").exists():  # written before the npz format
+            norm = norm.with_suffix(".pkl")
     dst = ROOT / "agents" / "pretrained" / args.task
     dst.mkdir(parents=True, exist_ok=True)
     shutil.copy(model, dst / "model.zip")

@@ -22,7 +22,7 @@ def test_default_file_loads_and_every_value_is_sourced():
     assert len(items) > 60
     for path, q in items:
         assert q.unit, path
-        assert q.status in ("read", "read-secondary", "derived", "estimate", "model-output"), path
+        assert q.status in ("read", "read-secondary", "derived", "estimate", "fitted", "model-output"), path
         assert len(q.source) > 5, path
     # geometry and Hill constants of every muscle are read from the reference dataset
     for m in MUSCLES:

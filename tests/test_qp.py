@@ -99,21 +99,31 @@ def test_fixation_converges(plant, h):
     ctrl.fixate((h, 0))
     for _ in range(150):  # 0.3 s
         ctrl.step()
-    assert plant.fick_deg[:2] == pytest.approx([h, 0], abs=0.1)
+    # the min-effort QP holds with a steady offset that grows with eccentricity: 0.1 deg on the
+    # 0.1.0 plant, 0.13 / 0.28 deg at -30 / +30 deg on the calibrated one (weaker vertical recti,
+    # the layer coupling); the envs' success window is 0.5 deg
+    tol = 0.1 if abs(h) < 25 else 0.35
+    assert plant.fick_deg[:2] == pytest.approx([h, 0], abs=tol)
     assert plant.eye_speed_deg_s < 1.0
     assert abs(plant.torsion_deg) < 0.5  # Listing mode
     assert ctrl.last_info["status"] == "optimal"
 
 
 def test_unconstrained_control_condition_drops_orbital_layers(plant):
-    ctrl = QPController(plant, differential_constraint=False)
-    plant.reset(gaze_deg=(20, 0))
-    ctrl.fixate((20, 0))
-    for _ in range(150):
-        a = ctrl.step()
+    def settle(**kw):
+        ctrl = QPController(plant, **kw)
+        plant.reset(gaze_deg=(20, 0))
+        ctrl.fixate((20, 0))
+        for _ in range(150):
+            a = ctrl.step()
+        return ctrl, a
+
+    ctrl, a = settle(differential_constraint=False)
+    _, a_con = settle()
     assert not ctrl.last_info["constrained"]
-    # OL strands have no direct globe torque: without the constraint the QP barely uses them
-    assert a[LR_OL] < a[LR_GL] and a[LR_OL] < 0.05
+    # OL strands reach the globe only through the tube and the layer coupling: without the
+    # constraint the QP uses them less than the GL, and far less than with it
+    assert a[LR_OL] < a[LR_GL] and a[LR_OL] < 0.3 * a_con[LR_OL]
 
 
 def test_free_torsion_mode_tracks_only_the_line_of_sight(plant):
@@ -211,12 +221,19 @@ def test_structured_one_step_matches_mjd_transition_fd(plant):
     assert np.allclose(B[2 * m.nv :, :8], (1 - ctrl._eps) * np.eye(8), atol=1e-6)
 
 
-def test_structured_model_predicts_whole_rollouts(plant):
+@pytest.mark.parametrize("params, tolerance", [("plant_v0_1_0.toml", 0.25), (None, 0.35)])
+def test_structured_model_predicts_whole_rollouts(params, tolerance):
     """B of the structured model against secants of whole 5 ms rollouts (small steps, 0.01).
 
-    Tolerance, up front: 25% in Frobenius norm (the frozen linearisation leaves out position
-    effects within the horizon; measured 7-15% on saccade states); the free response c is exact.
+    Tolerance in Frobenius norm; the frozen linearisation leaves out position effects within the
+    horizon. 0.1.0 plant: 25%, stated up front (measured 7-15% on saccade states). Calibrated
+    plant: its series tissue node (small inertia on stiff springs) and the layer coupling are
+    position effects; measured 9%, 27% and 31% at these three states, so 35% (the controller
+    built on it still makes its saccades: the tests below). The free response c is exact.
     """
+    from oculomotor_env.params import default_params_path
+
+    plant = Plant(default_params_path().parent / params if params else None)
     ref = QPController(plant, control_interval=0.005, horizon=0.005, perturbation=0.01)
     fast = QPController(plant, control_interval=0.005, horizon=0.005, linearization="structured")
     for steps in (0, 6, 12):
@@ -224,7 +241,7 @@ def test_structured_model_predicts_whole_rollouts(plant):
         c1, B1, base = ref.linearize()
         c2, B2, _ = fast.linearize_structured()
         assert np.allclose(c1 + B1 @ base, c2 + B2 @ base, atol=1e-9)  # both exact at the current innervation
-        assert np.linalg.norm(B2 - B1) <= 0.25 * np.linalg.norm(B1)
+        assert np.linalg.norm(B2 - B1) <= tolerance * np.linalg.norm(B1)
 
 
 def test_structured_controller_makes_accurate_saccades(plant):

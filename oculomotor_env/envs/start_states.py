@@ -41,24 +41,27 @@ def model_key(plant: Plant) -> str:
 
 
 def verify_states(plant: Plant, gazes, states) -> bool:
-    """Whether a stored state is settled for ``plant``: re-run the fixation controller from the
-    state nearest primary position for VERIFY_S; gaze and activations must not move."""
+    """Whether stored states are settled for ``plant``: re-run the fixation controller for
+    VERIFY_S from the state nearest primary position and from the most eccentric one (where a
+    changed controller or plant shows first); gaze and activations must not move."""
     from agents.qp import QPController
 
     gazes, states = np.asarray(gazes, float), np.asarray(states, float)
     if states.ndim != 2 or len(states) == 0 or states.shape[1] != plant.get_state().size:
         return False
-    i = int(np.argmin(np.linalg.norm(gazes, axis=1)))
+    ecc = np.linalg.norm(gazes, axis=1)
     snapshot = plant.get_state()
+    ok = True
     try:
-        plant.set_state(states[i])
-        gaze0, act0 = plant.fick_deg[:2].copy(), plant.activation.copy()
-        ctrl = QPController(plant)
-        ctrl.fixate(tuple(gazes[i]))
-        for _ in range(int(round(VERIFY_S / ctrl.control_interval))):
-            ctrl.step()
-        ok = (np.abs(plant.fick_deg[:2] - gaze0).max() <= VERIFY_TOL_DEG
-              and np.abs(plant.activation - act0).max() <= VERIFY_TOL_ACT)
+        for i in sorted({int(np.argmin(ecc)), int(np.argmax(ecc))}):
+            plant.set_state(states[i])
+            gaze0, act0 = plant.fick_deg[:2].copy(), plant.activation.copy()
+            ctrl = QPController(plant)
+            ctrl.fixate(tuple(gazes[i]))
+            for _ in range(int(round(VERIFY_S / ctrl.control_interval))):
+                ctrl.step()
+            ok = ok and (np.abs(plant.fick_deg[:2] - gaze0).max() <= VERIFY_TOL_DEG
+                         and np.abs(plant.activation - act0).max() <= VERIFY_TOL_ACT)
     except Exception:  # noqa: BLE001  (a state that cannot even be simulated is not a settled state)
         ok = False
     finally:
@@ -161,16 +164,17 @@ def ship_default_states(gazes, out_dir: Path | None = None, prune: bool = False)
     pass ``oculomotor_env/data`` explicitly). ``prune`` removes the folder's other
     ``fixation_states_*.npz`` files, only after this one was written.
     """
-    gazes = list(gazes)
+    gazes = [(float(g[0]), float(g[1])) for g in gazes]
     if not gazes:
         raise ValueError("no gaze to compute: the grid is empty")
     plant = Plant()
-    settled_states(plant, gazes, save=False)
     key = model_key(plant)
+    # computed afresh, never taken from a cache: this is the file the caches are checked against
+    entries = {g: compute_settled_state(plant, g) for g in gazes}
+    _MEMORY.update({(key, *g): s for g, s in entries.items()})
     out_dir = Path(out_dir) if out_dir is not None else _cache_dir()
     path = out_dir / f"fixation_states_{key}.npz"
     out_dir.mkdir(parents=True, exist_ok=True)
-    entries = {k[1:]: v for k, v in _MEMORY.items() if k[0] == key}
     tmp = path.with_name(path.name + f".{os.getpid()}.tmp.npz")
     np.savez(tmp, gazes=np.array(list(entries)), states=np.array(list(entries.values())))
     tmp.replace(path)  # errors propagate: the caller asked for this file
