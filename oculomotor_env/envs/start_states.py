@@ -8,8 +8,10 @@ compiled model (its MJCF) and :data:`CONTROLLER_VERSION`, so a changed parameter
 stale state. The MuJoCo version is not part of the key (issue 13, item 7: with it, every MuJoCo
 release the package allows ignored the shipped states and spent minutes recomputing them).
 Instead, shipped states whose file key does not match (another MuJoCo version wrote the XML, or
-the key recipe changed) are *verified* before use: one state is re-settled for
-:data:`VERIFY_S` by the same controller and must stay put (:func:`verify_states`).
+the key recipe changed) are *verified* before use: the state nearest primary position and the
+most eccentric one are recomputed from scratch and must match to :data:`VERIFY_TOL`
+(:func:`verify_states`; re-settling one central state for 50 ms, the first version of this
+check, passed states of a changed controller that differ only at eccentric gazes).
 """
 
 from __future__ import annotations
@@ -26,9 +28,7 @@ from oculomotor_env.plant import Plant
 SETTLE_S = 0.3
 # bump when the fixation controller (agents/qp.py) or compute_settled_state changes its result
 CONTROLLER_VERSION = "qp-fixation-v2"  # v2: the differential constraint is never dropped in fixation
-VERIFY_S = 0.05  # re-settling time of the check of a shipped state
-VERIFY_TOL_DEG = 0.01  # allowed gaze drift (deg) over VERIFY_S
-VERIFY_TOL_ACT = 1e-3  # allowed activation change over VERIFY_S
+VERIFY_TOL = 1e-6  # a recomputed state may differ this much from a stored one (state units)
 _MEMORY: dict[tuple[str, float, float], np.ndarray] = {}
 _VERIFIED: dict[tuple[str, str], bool] = {}
 
@@ -41,27 +41,17 @@ def model_key(plant: Plant) -> str:
 
 
 def verify_states(plant: Plant, gazes, states) -> bool:
-    """Whether stored states are settled for ``plant``: re-run the fixation controller for
-    VERIFY_S from the state nearest primary position and from the most eccentric one (where a
-    changed controller or plant shows first); gaze and activations must not move."""
-    from agents.qp import QPController
-
+    """Whether stored states are this plant's and controller's: recompute, from scratch, the
+    state nearest primary position and the most eccentric one (where a changed plant or
+    controller shows first) and compare (1e-6: what separates MuJoCo builds, not plants)."""
     gazes, states = np.asarray(gazes, float), np.asarray(states, float)
     if states.ndim != 2 or len(states) == 0 or states.shape[1] != plant.get_state().size:
         return False
     ecc = np.linalg.norm(gazes, axis=1)
     snapshot = plant.get_state()
-    ok = True
     try:
-        for i in sorted({int(np.argmin(ecc)), int(np.argmax(ecc))}):
-            plant.set_state(states[i])
-            gaze0, act0 = plant.fick_deg[:2].copy(), plant.activation.copy()
-            ctrl = QPController(plant)
-            ctrl.fixate(tuple(gazes[i]))
-            for _ in range(int(round(VERIFY_S / ctrl.control_interval))):
-                ctrl.step()
-            ok = ok and (np.abs(plant.fick_deg[:2] - gaze0).max() <= VERIFY_TOL_DEG
-                         and np.abs(plant.activation - act0).max() <= VERIFY_TOL_ACT)
+        ok = all(np.allclose(_settle(plant, tuple(gazes[i])), states[i], rtol=0.0, atol=VERIFY_TOL)
+                 for i in sorted({int(np.argmin(ecc)), int(np.argmax(ecc))}))
     except Exception:  # noqa: BLE001  (a state that cannot even be simulated is not a settled state)
         ok = False
     finally:
@@ -111,6 +101,10 @@ def _load_disk(key: str, plant: Plant | None = None) -> None:
 
 def compute_settled_state(plant: Plant, gaze_deg) -> np.ndarray:
     """Run the paper's QP fixation controller for SETTLE_S at ``gaze_deg`` and return the state."""
+    return _settle(plant, gaze_deg)
+
+
+def _settle(plant: Plant, gaze_deg) -> np.ndarray:
     from agents.qp import QPController
 
     ctrl = QPController(plant)
