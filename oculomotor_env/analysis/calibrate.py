@@ -204,7 +204,6 @@ def calibrate(out: str | Path, *, budget: int = 200, workers: int = 2, params=No
               n_random: int = 100, validation_random: int = 1000, progress: bool = True, seed: int = 0) -> dict:
     """Run (or continue) the study to ``budget`` completed candidates, then report."""
     from oculomotor_env.params import default_params_path, load_params
-    from oculomotor_env.plant import Plant
 
     from oculomotor_env.analysis.tune import write_params
 
