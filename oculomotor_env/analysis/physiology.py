@@ -305,16 +305,12 @@ def _sc_summary(sc: dict) -> dict:
     return {k: sc[k] for k in ("peak_velocity_deg_s", "duration_ms", "final_error_deg", "overshoot_deg")}
 
 
-def _fit_gain(x, y) -> float:
-    x, y = np.asarray(x), np.asarray(y)
-    sse = [float(np.sum((np.polyval(np.polyfit(x, y, d), x) - y) ** 2)) for d in (1, 2)]
-    return sse[0] / max(sse[1], 1e-12)
-
-
 def fixation_targets(fixation: dict) -> dict:
     """Collins tensions and the APH slope from a reproduction fixation sweep
     (:func:`oculomotor_env.analysis.reproduce.fixation_sweep`, with AP positions)."""
     from scipy import stats
+
+    from oculomotor_env.analysis.reproduce import _fit_gain  # the reproduction's parabola test, one definition
 
     pos = np.asarray(fixation["positions_deg"])
     out = {}
