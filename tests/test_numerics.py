@@ -1,4 +1,4 @@
-"""The default 0.5 ms implicitfast step against a 0.005 ms RK4 reference."""
+"""The default 0.5 ms implicitfast step against a 0.0025 ms RK4 reference."""
 
 import mujoco
 import numpy as np
@@ -28,9 +28,10 @@ def _pulse_response(plant):
 
 @pytest.fixture(scope="module")
 def rk4_reference():
-    # 5 us: RK4 is explicit, and the series node of the orbital tissue (small inertia, large
-    # damping) has a ~2 us time constant that needs |lambda h| < 2.8
-    fine = Plant(overrides={"simulation.integrator": "rk4", "simulation.timestep": 0.005})
+    # 2.5 us: RK4 is explicit, and the series node of the orbital tissue (1e-8 kg m^2, fast plus
+    # slow damping about 6e-3 N m s/rad on the fitted plant) has a ~1.6 us time constant that needs
+    # |lambda h| < 2.8 (5 us, enough for the 0.2.x fit's ~2 us, diverges)
+    fine = Plant(overrides={"simulation.integrator": "rk4", "simulation.timestep": 0.0025})
     return _pulse_response(fine)
 
 

@@ -86,10 +86,12 @@ FREE_PARAMETERS: tuple[FreeParameter, ...] = (
     FreeParameter("orbital_tissue.slow_time_constant", 100.0, 3000.0, "ms", log=True, prior_mean=460.0, prior_sd=0.5,
                   prior_source="PMC1785298 (0.46 s), Sklavos et al. 2006 (0.1, 1 s)"),
     FreeParameter("muscle_curves.passive_damping", 1e-4, 0.1, "s", log=True),
-    # UPAT's vmax (3.8-4.8 L0/s) is the prior; the bound is the ~10 L0/s typical of skeletal
-    # muscle, which eye muscles exceed (see muscle_curves.vmax_scale in plant_default.toml)
-    FreeParameter("muscle_curves.vmax_scale", 1.0, 2.6, "-", prior_mean=1.0, prior_sd=0.8,
-                  prior_source="UPAT vmax as read (scale 1); <= ~10 L0/s"),
+    # vmax: bounded by the sources, no prior inside the bounds. Lower bound: UPAT's values as
+    # read (3.8-4.8 L0/s); upper: the ~10 L0/s typical of skeletal muscle (PMC3217276), which
+    # eye muscles exceed (Zoladz et al.). A prior centred on UPAT (0.2.x: mean 1, SD 0.8) is
+    # contradicted by that second source, and alone kept the release and pulse targets failing
+    # (docs/physiology.md, "The vmax prior").
+    FreeParameter("muscle_curves.vmax_scale", 1.0, 2.6, "-"),
     FreeParameter("layers.coupling_stiffness", 0.0, 10.0, "gf/mm"),
     FreeParameter("layers.coupling_damping", 0.0, 2.0, "N s/m"),
 )
@@ -378,9 +380,9 @@ def write_report(result: dict, out: Path) -> Path:
         "## Targets before and after",
         "",
         "Tolerances were fixed before fitting (oculomotor_env/analysis/physiology.py, with sources). "
-        "*validation* targets are never fitted. 0.1.0: the plant before this calibration "
+        "*validation* targets are never fitted. 0.1.0: the plant before the physiological elements "
         "(`plant_v0_1_0.toml`: one Voigt element, elastic strands, independent layers, vmax x2); start: the "
-        "study's first candidate (the new elements at their initial estimates); fitted: the packaged default.",
+        "study's first candidate (the packaged defaults when the study began); fitted: the study's best.",
         "",
         "| target | role | band | 0.1.0 | pass | start | pass | fitted | pass |",
         "|---|---|---|---|---|---|---|---|---|",
