@@ -4,7 +4,8 @@
   element's compliance share and time constant, the strands' viscosity, a scale on the UPAT
   vmax and the GL-tube coupling, each with bounds, and priors where the sources give them (the
   slow elements' share of compliance, ~30%, and time constant, ~0.46 s: Sklavos et al. 2006 /
-  PMC1785298; vmax: the UPAT values, bounded by the ~10 L0/s of skeletal muscle). Geometry,
+  PMC1785298). The vmax scale has bounds only: UPAT's values below, the ~10 L0/s of skeletal
+  muscle above (no prior between: eye muscles are the faster ones). Geometry,
   the other muscle constants and the static orbital stiffness stay as read.
 * **Objective**: the sum of squared normalised residuals of the objective targets of
   :mod:`oculomotor_env.analysis.physiology` (0 inside a target band, the miss in band widths
