@@ -51,6 +51,7 @@ nav:
   - Training and pretrained agents: training.md
   - Evaluation and the benchmark: evaluation.md
   - Reproduction of the paper: reproduction.md
+  - "The four-recti variant": variant.md
   - Physiology: physiology.md
   - Performance: performance.md
   - Numerics: numerics.md
@@ -65,6 +66,9 @@ nav:
       - Bench: benchmark/bench/bench.md
       - "OL/GL emergence study (v2)": ol_gl_study_v2/report.md
       - "Listing's law from the plant": listing/report.md
+      - "Four-recti variant against the default plant": variant/report.md
+      - "Four-recti variant: reproduction": variant/reproduction_four_recti/report.md
+      - "Four-recti variant: reproduction of the default plant beside it": variant/reproduction_horizontal/report.md
       - "OL/GL study v1 (superseded)": ol_gl_study.md
       - "OL/GL study v2: pilot report": ol_gl_study_v2_pilot/report.md
       - "OL/GL study v2: pilot notes": ol_gl_study_v2_pilot/NOTES.md

@@ -74,6 +74,14 @@ def add_params(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", default=None, help="plant parameter TOML file (default: the packaged one)")
 
 
+def add_variant(p: argparse.ArgumentParser) -> None:
+    from oculomotor_env.params import DEFAULT_VARIANT, VARIANTS
+
+    p.add_argument("--variant", choices=tuple(VARIANTS), default=DEFAULT_VARIANT,
+                   help="plant variant: horizontal (LR and MR bilaminar, 8 innervations) or four_recti (all four "
+                        "recti, 12) (default %(default)s)")
+
+
 # ------------------------------------------------------------------ model info, model export
 
 
@@ -217,7 +225,7 @@ def cmd_reproduce(args) -> int:
 
         effort_weight_vector(weights)
     results = reproduce(args.out, positions=positions, settle=args.settle, params=args.params, progress=not args.quiet,
-                        controller_kwargs=kwargs)
+                        controller_kwargs=kwargs, variant=args.variant)
     checks = results["checks"]
     n_pass = sum(1 for c in checks if c["pass"])
     for c in checks:
@@ -235,6 +243,7 @@ def reproduce_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--settle", type=float, default=0.3, help="fixation settling time, s (default 0.3)")
     p.add_argument("--effort-weights", default=None, metavar="NAME=K,...",
                    help="QP effort-weight multipliers per strand, e.g. SR=4,IR=4,SO=4,IO=4 (default: all 1, the paper's cost)")
+    add_variant(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -243,6 +252,23 @@ def cmd_tune_pulleys(args) -> int:
     from oculomotor_env.params import default_params_path, load_params
 
     params = load_params(args.params)
+    if args.variant == "four_recti":  # the vertical recti's tubes (the horizontal ones are the default plant's)
+        from oculomotor_env.analysis.tune import tune_vertical_recti
+
+        result = tune_vertical_recti(args.out, params=params, progress=not args.quiet)
+        for r in result["candidates"]:
+            print(f"  {r['candidate']}: largest |sideslip| {r['max_abs_sideslip_mm']:.2f} mm, suspensions up to "
+                  f"{max(r['suspension_max_g'].values()):.1f} g, APH slope (validation) "
+                  + ", ".join(f"{m} {v:.2f}" for m, v in r["aph_slope_validation"].items())
+                  + f"; failed: {', '.join(r['failed']) or 'none'}")
+        print(f"evaluated {len(result['candidates'])} candidates; best: {result['best']['candidate']}; "
+              f"wrote {Path(args.out) / 'tuning_vertical_recti.json'}")
+        if args.write_params:
+            src = args.params or default_params_path()
+            write_params(result["best"]["overrides"], src, args.write_params,
+                         "tuned by `oculomotor tune-pulleys --variant four_recti` (oculomotor_env/analysis/tune.py); estimate")
+            print(f"  wrote {args.write_params} with the best values")
+        return 0
     result = tune(args.out, params=params, progress=not args.quiet)
     best = result["best"]
     print(f"evaluated {len(result['candidates'])} candidates; best: {best['candidate']}")
@@ -263,6 +289,9 @@ def tune_pulleys_arguments(p: argparse.ArgumentParser) -> None:
     add_params(p)
     p.add_argument("--out", default=default_output("tuning"), help="output folder for tuning.json (default %(default)s)")
     p.add_argument("--write-params", default=None, help="write a parameter TOML with the best values")
+    p.add_argument("--variant", choices=("horizontal", "four_recti"), default="horizontal",
+                   help="horizontal: the LR and MR tubes against Table 1 and Figure 3 (default); four_recti: the SR "
+                        "and IR tubes of that variant against the sideslip bound")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -335,13 +364,44 @@ def listing_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def cmd_variant(args) -> int:
+    from oculomotor_env.analysis.variant import run
+
+    if args.listing is not None and not (Path(args.listing) / "listing.json").exists():
+        print(f"error: --listing {args.listing}: no listing.json there (run `oculomotor listing --out {args.listing}`)",
+              file=sys.stderr)
+        return 2
+    if args.random < 0:
+        print(f"error: --random {args.random} must be >= 0", file=sys.stderr)
+        return 2
+    r = run(args.out, listing_dir=args.listing, n_random=args.random, quick=args.quick, progress=not args.quiet)
+    for v, res in r["physiology"].items():
+        print(f"{v:10s} physiology {sum(c['pass'] for c in res['checks'])} of {len(res['checks'])} targets pass; "
+              f"reproduction {sum(c['pass'] for c in r['reproduction'][v]['checks'])} of "
+              f"{len(r['reproduction'][v]['checks'])} checks")
+    print(f"wrote {r['report']}")
+    return 0
+
+
+@command("variant", cmd_variant, help="the four-recti variant against the default plant, every stated target side by side",
+         outputs=[("out", "dir", "--out")])
+def variant_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default=default_output("variant"), help="output folder (default %(default)s)")
+    p.add_argument("--listing", default=None, metavar="DIR",
+                   help="folder with the Listing results (listing.json from `oculomotor listing`) to include")
+    p.add_argument("--random", type=int, default=1000,
+                   help="random bang-bang sequences for the catapult ratio (default 1000)")
+    p.add_argument("--quick", action="store_true", help="8 sequences and 3-position sweeps (for tests)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def cmd_physiology(args) -> int:
     from oculomotor_env.analysis.calibrate import check_plant
 
-    r = check_plant(args.params, n_random=args.random, quick=args.quick, progress=not args.quiet)
+    r = check_plant(args.params, n_random=args.random, quick=args.quick, progress=not args.quiet, variant=args.variant)
     _print_target_rows(r["checks"])
-    print(f"{sum(c['pass'] for c in r['checks'])} of {len(r['checks'])} targets pass ({r['params']}, "
-          f"{r['n_random']} random bang-bang sequences)")
+    print(f"{sum(c['pass'] for c in r['checks'])} of {len(r['checks'])} targets pass ({r['params']}, variant "
+          f"{args.variant}, {r['n_random']} random bang-bang sequences)")
     if args.out:
         out = Path(args.out)
         tmp = out.with_name(out.name + ".tmp")
@@ -359,6 +419,7 @@ def physiology_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--random", type=int, default=1000,
                    help="random bang-bang sequences for the catapult ratio (default 1000, the calibration's validation)")
     p.add_argument("--quick", action="store_true", help="8 sequences and a 3-position fixation sweep (for tests)")
+    add_variant(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

@@ -62,7 +62,7 @@ def _doc_block_params():
             params.append(pytest.param(name, code, id=name, marks=marks))
     return params
 BLOCKS = {"params", "table1", "fails", "pretrained", "benchmark_saccade", "benchmark_fixation", "bench", "calibration",
-          "headline", "curves", "olgl"}
+          "headline", "curves", "olgl", "variant"}
 
 
 def test_generated_blocks_are_current_in_every_file():
@@ -84,7 +84,7 @@ def test_blocks_live_in_the_pages_of_their_content():
     where = {"params": "docs/plant.md", "table1": "docs/reproduction.md", "pretrained": "docs/training.md",
              "benchmark_saccade": "docs/evaluation.md", "benchmark_fixation": "docs/evaluation.md",
              "bench": "docs/performance.md", "calibration": "docs/physiology.md", "headline": "README.md",
-             "curves": "docs/training.md"}
+             "curves": "docs/training.md", "variant": "docs/variant.md"}
     for name, page in where.items():
         assert name in files.get(page, []), (name, page)
 

@@ -30,6 +30,12 @@ SYNTHETIC = {
     "collins_parabola_MR": (10.0, 1.1),
     "aph_slope_LR": (0.9, 0.2),
     "aph_slope_MR": (0.9, 0.2),
+    "aph_slope_SR": (0.9, 0.2),
+    "aph_slope_IR": (0.9, 0.2),
+    "capacity_vertical_over_horizontal": (0.85, 1.24),
+    "capacity_down_over_up": (0.95, 1.08),
+    "capacity_oblique_over_cardinal": (1.05, 1.21),
+    "cocontraction_ratio": (0.8, 1.3),
 }
 
 
@@ -86,6 +92,8 @@ def test_bang_bang_controls_switch_between_0_and_1():
     assert set(np.unique(u[..., :8])) == {0.0, 1.0} and not u[..., 8:].any()
     switches = np.abs(np.diff(u[..., :8], axis=1)).sum(axis=1)
     assert switches.min() >= 2  # 0.5 s with 10-150 ms intervals
+    u = ph._bang_bang_controls(np.random.default_rng(0), 3, 1000, 5e-4, 16, n_strands=10)  # the four_recti plant
+    assert set(np.unique(u[..., :10])) == {0.0, 1.0} and not u[..., 10:].any()
 
 
 def test_passive_release_of_the_plant(plant):

@@ -165,3 +165,107 @@ def test_off_direction_pulses_on_both_plants():
         assert set(r) == set(OFF_DIRECTION_GROUPS)
         for name, res in r.items():
             assert res["peak_deg_s"] > 100.0 and res["time_to_amplitude_s"] is not None, (v, name, res)
+
+
+def _pulses(**peaks):
+    base = {"abduction": 500.0, "adduction": 520.0, "elevation": 450.0, "depression": 420.0,
+            "up-abduction": 540.0, "down-adduction": 560.0}
+    base.update(peaks)
+    return {k: {"peak_deg_s": v, "time_to_amplitude_s": 0.1} for k, v in base.items()}
+
+
+def test_direction_capacity_targets_pass_and_fail_on_synthetic_pulses():
+    """Human order (Bahill & Stark; Becker & Juergens): vertical <= horizontal, down <= up, oblique
+    <= 1.15 x the fastest cardinal. Each ratio passes on a human-like set and fails when one pulse breaks it."""
+    from oculomotor_env.analysis.physiology import TARGETS, capacity_values
+
+    def passes(pulses):
+        return {k: TARGETS[k].passes(v) for k, v in capacity_values(pulses).items()}
+
+    human = capacity_values(_pulses())
+    assert human["capacity_vertical_over_horizontal"] == pytest.approx(450 / 520)
+    assert human["capacity_down_over_up"] == pytest.approx(420 / 450)
+    assert human["capacity_oblique_over_cardinal"] == pytest.approx(560 / 520)
+    assert all(passes(_pulses()).values())
+    assert not passes(_pulses(depression=605.0))["capacity_vertical_over_horizontal"]
+    assert not passes(_pulses(depression=460.0))["capacity_down_over_up"]
+    assert not passes(_pulses(**{"down-adduction": 600.0}))["capacity_oblique_over_cardinal"]
+
+
+def test_vertical_rectus_targets_are_left_out_where_there_is_no_pulley():
+    from oculomotor_env.analysis.physiology import VARIANT_TARGETS, check_all
+
+    names = {r["name"] for r in check_all({})}
+    assert not names & set(VARIANT_TARGETS) and "capacity_oblique_over_cardinal" in names
+    rows = {r["name"]: r for r in check_all({"aph_slope_SR": 0.7, "aph_slope_IR": 0.3})}
+    assert rows["aph_slope_SR"]["pass"] and not rows["aph_slope_IR"]["pass"]
+
+
+def test_vertical_rectus_sideslip_check_on_synthetic_displacements():
+    from oculomotor_env.analysis.reproduce import VERTICAL_SIDESLIP_MM, vertical_recti_checks
+
+    d = {"SR": {"abduction": {"sideways_mm": -0.39}, "adduction": {"sideways_mm": 0.41}}}
+    res = [c["pass"] for c in vertical_recti_checks(d)]
+    assert VERTICAL_SIDESLIP_MM == 0.4 and res == [True, False]
+    assert vertical_recti_checks({}) == []
+
+
+def test_vertical_recti_readout_resolves_the_tube_displacement(variant):
+    """The sideslip readout on the variant: the tube's sideways axis is nasal and near horizontal,
+    perpendicular to its axis, and the three components account for the whole displacement."""
+    import mujoco
+
+    from agents.qp import QPController
+    from oculomotor_env.analysis.reproduce import vertical_recti
+
+    out, shots = vertical_recti(variant, QPController(variant), duration=0.05)
+    assert set(out) == {"SR", "IR"} and set(out["SR"]) == {"abduction", "adduction"}
+    for m, i in (("SR", 2), ("IR", 3)):
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, variant.model.body(f"{m}_tube").quat)
+        axial, side = R.reshape(3, 3)[:, 0], R.reshape(3, 3)[:, 1]
+        assert side[1] > 0.8 and abs(side[2]) < 0.35 and abs(axial @ side) < 1e-9  # nasal, near horizontal
+        d = shots["adduction"].pulley_position_mm[i] - shots["central"].pulley_position_mm[i]
+        r = out[m]["adduction"]
+        # sideways and axial are orthonormal: what is left of d lies along the third tube axis
+        rest = d - r["sideways_mm"] * side - r["axial_mm"] * axial
+        assert np.linalg.norm(rest) == pytest.approx(abs(float(d @ R.reshape(3, 3)[:, 2])), abs=1e-9)
+
+
+def test_variant_command_names_a_missing_listing_folder(tmp_path, capsys):
+    from oculomotor_env.cli import main
+
+    assert main(["variant", "--quick", "--quiet", "--out", str(tmp_path / "v"), "--listing", str(tmp_path)]) == 2
+    assert "no listing.json" in capsys.readouterr().err and not (tmp_path / "v" / "report.md").exists()
+
+
+@pytest.mark.slow
+def test_variant_command_reports_both_plants_side_by_side(tmp_path):
+    from pathlib import Path
+
+    from oculomotor_env.cli import main
+
+    listing = Path(__file__).resolve().parents[1] / "docs" / "listing"
+    out = tmp_path / "v"
+    assert main(["variant", "--quick", "--quiet", "--out", str(out), "--listing", str(listing)]) == 0
+    text = (out / "report.md").read_text()
+    rows = [r for r in text.splitlines() if r.startswith("| SR pulley sideslip in 30 deg adduction")]
+    assert len(rows) == 1 and rows[0].split(" | ")[3] == "n/a"  # the default plant has no SR tube
+    assert "commutative 2d" in text and (out / "pulley_ap.png").exists()
+    for v in ("horizontal", "four_recti"):
+        assert (out / f"physiology_{v}.json").exists() and (out / f"reproduction_{v}" / "results.json").exists()
+
+
+def test_torque_capacity_is_force_times_moment_arm(variant):
+    """Abduction: LR's GL alone (its OL pulls the tube, not the globe) at its maximal force times its
+    moment arm about the vertical axis; elevation sums SR's GL and IO."""
+    from oculomotor_env.analysis.physiology import torque_capacity_gmm
+    from oculomotor_env.units import GF
+
+    t = torque_capacity_gmm(variant)
+    arms = variant.moment_arms_mm()
+    f = variant.model.actuator_gainprm[: variant.n_strands, 2] / GF
+    i = variant.strand_names.index
+    assert t["abduction"] == pytest.approx(f[i("LR_GL")] * -arms[i("LR_GL"), 2])
+    assert t["elevation"] == pytest.approx(f[i("SR_GL")] * -arms[i("SR_GL"), 1] + f[i("IO")] * -arms[i("IO"), 1])
+    assert f[i("LR_GL")] == pytest.approx(0.55 * 150.0)  # UPAT 150 gf, 45% on the orbital layer

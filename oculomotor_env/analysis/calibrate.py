@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from oculomotor_env.analysis import physiology as ph
+from oculomotor_env.params import DEFAULT_VARIANT
 
 __all__ = ["FreeParameter", "FREE_PARAMETERS", "evaluate", "calibrate", "trade_off", "objective_passes"]
 
@@ -340,21 +341,23 @@ def _study_wall(trials) -> float:
     return total + (run_end - run_start).total_seconds()
 
 
-def _validate(params, x: dict, n_random: int, quick: bool, step=None) -> dict:
-    """Every target (objective and validation) on one candidate, with the fixation sweep;
-    ``step(label)`` (optional) is called after each of its 4 stages."""
+def _validate(params, x: dict, n_random: int, quick: bool, step=None, variant: str = DEFAULT_VARIANT) -> dict:
+    """Every target (objective and validation) on one candidate of plant ``variant``, with the
+    fixation sweeps; ``step(label)`` (optional) is called after each of its 4 stages."""
     from agents.qp import QPController
     from oculomotor_env.analysis.reproduce import fixation_sweep
     from oculomotor_env.plant import Plant
 
     step = step or (lambda label: None)
-    plant = Plant(params, overrides=_overrides(x))
+    plant = Plant(params, overrides=_overrides(x), variant=variant)
     ctrl = QPController(plant)
-    measured = ph.measure(plant, ctrl, n_random=n_random, seed=1)
-    step("release, pulse, catapult, stiffness, saccade")
+    measured = ph.measure(plant, ctrl, n_random=n_random, seed=1, capacity=True)
+    step("release, pulse, catapult, stiffness, saccade, direction capacity")
     positions = [-30.0, 0.0, 30.0] if quick else list(np.arange(-30.0, 30.01, 5.0))
     fx = fixation_sweep(plant, ctrl, positions)
     measured["fixation_targets"] = ph.fixation_targets(fx)
+    if any(m in plant.layered for m in ("SR", "IR")):  # the vertical recti's pulleys: a vertical sweep
+        measured["fixation_targets"].update(ph.vertical_fixation_targets(fixation_sweep(plant, ctrl, positions, vertical=True)))
     values = ph.values_of(measured)
     step("fixation sweep")
     # the APH slope target is measured under the constrained QP; the unconstrained one is reported beside
@@ -363,14 +366,17 @@ def _validate(params, x: dict, n_random: int, quick: bool, step=None) -> dict:
     pulses = ph.directional_pulses(plant)
     step("directional pulses")
     return {"values": values, "checks": ph.check_all(values), "release": measured["release"], "catapult": measured["catapult"],
-            "pulse": measured["pulse"], "directional_pulses": pulses,
+            "pulse": measured["pulse"], "directional_pulses": pulses, "off_direction_pulses": measured["off_direction_pulses"],
+            "variant": variant,
             "aph_slope_unconstrained": {m: free.get(f"aph_slope_{m}") for m in ("LR", "MR")}}
 
 
-def check_plant(params=None, *, n_random: int = 1000, quick: bool = False, progress: bool = True) -> dict:
-    """Every physiology target on one plant parameter file, measured as the calibration validates
-    its fit (``n_random`` bang-bang sequences of seed 1, the fixation sweep every 5 deg), with no
-    fitting: for a modified plant (a lesion, a surgery, another parameter set)."""
+def check_plant(params=None, *, n_random: int = 1000, quick: bool = False, progress: bool = True,
+                variant: str = DEFAULT_VARIANT) -> dict:
+    """Every physiology target on one plant parameter file and ``variant``, measured as the
+    calibration validates its fit (``n_random`` bang-bang sequences of seed 1, the fixation sweep
+    every 5 deg), with no fitting: for a modified plant (a lesion, a surgery, another parameter
+    set, the ``four_recti`` variant)."""
     from tqdm import tqdm
 
     from oculomotor_env.params import default_params_path
@@ -382,7 +388,7 @@ def check_plant(params=None, *, n_random: int = 1000, quick: bool = False, progr
             bar.set_postfix_str(label)
             bar.update(1)
 
-        r = _validate(params, {}, n_random, quick, step)
+        r = _validate(params, {}, n_random, quick, step, variant=variant)
     r["params"] = str(params) if params is not None else str(default_params_path())
     r["n_random"] = n_random
     return r

@@ -73,7 +73,6 @@ REFERENCE_SACCADE = {"start_deg": [-10.0, 0.0], "target_deg": [10.0, 0.0]}
 CURVE_CENTERS_DEG = tuple(float(c) for c in np.arange(-30.0, 30.0 + 1e-9, 5.0))
 CURVE_BIN_DEG = 5.0
 MUSCLES = ("LR", "MR")
-_IDX = {n: i for i, n in enumerate(STRANDS)}
 
 
 # ------------------------------------------------------------------------------ pure metric functions
@@ -198,16 +197,19 @@ def bin_by_position(x, values, centers=CURVE_CENTERS_DEG, width: float = CURVE_B
 
 
 def fixation_curve(gaze_h_deg, innervation, pulley_to_insertion_mm, centers=CURVE_CENTERS_DEG,
-                   width: float = CURVE_BIN_DEG) -> list[dict]:
+                   width: float = CURVE_BIN_DEG, strands=STRANDS, layered=MUSCLES) -> list[dict]:
     """The innervation-versus-position curve (paper Figure 2) from pooled fixation samples.
 
-    ``innervation`` (N, 8) in STRANDS order, ``pulley_to_insertion_mm`` (N, 2) for LR, MR.
-    One dict per bin: center_deg, n, innervation {strand: mean}, ol_minus_gl {LR, MR},
-    pulley_to_insertion_mm {LR, MR} (None where the bin is empty).
+    ``innervation`` (N, len(strands)) in ``strands`` order (the default plant's: STRANDS),
+    ``pulley_to_insertion_mm`` (N, len(layered)) for the bilaminar recti ``layered`` (LR, MR; the
+    four_recti variant adds SR, IR). One dict per bin: center_deg, n, innervation {strand: mean},
+    ol_minus_gl {rectus}, pulley_to_insertion_mm {rectus} (None where the bin is empty).
     """
-    inn = _f(innervation).reshape(-1, len(STRANDS))
-    p2i = _f(pulley_to_insertion_mm).reshape(-1, len(MUSCLES))
-    diff = np.stack([inn[:, _IDX[f"{m}_OL"]] - inn[:, _IDX[f"{m}_GL"]] for m in MUSCLES], axis=1)
+    strands, layered = tuple(strands), tuple(layered)
+    idx = {n: i for i, n in enumerate(strands)}
+    inn = _f(innervation).reshape(-1, len(strands))
+    p2i = _f(pulley_to_insertion_mm).reshape(-1, len(layered))
+    diff = np.stack([inn[:, idx[f"{m}_OL"]] - inn[:, idx[f"{m}_GL"]] for m in layered], axis=1)
     counts, means = bin_by_position(gaze_h_deg, np.concatenate([inn, diff, p2i], axis=1), centers, width)
 
     def val(x):
@@ -217,9 +219,9 @@ def fixation_curve(gaze_h_deg, innervation, pulley_to_insertion_mm, centers=CURV
     for c, n, m in zip(_f(centers), counts, means):
         rows.append({
             "center_deg": float(c), "n": int(n),
-            "innervation": {s: val(m[i]) for i, s in enumerate(STRANDS)},
-            "ol_minus_gl": {mu: val(m[8 + j]) for j, mu in enumerate(MUSCLES)},
-            "pulley_to_insertion_mm": {mu: val(m[10 + j]) for j, mu in enumerate(MUSCLES)},
+            "innervation": {s: val(m[i]) for i, s in enumerate(strands)},
+            "ol_minus_gl": {mu: val(m[len(strands) + j]) for j, mu in enumerate(layered)},
+            "pulley_to_insertion_mm": {mu: val(m[len(strands) + len(layered) + j]) for j, mu in enumerate(layered)},
         })
     return rows
 
@@ -271,6 +273,10 @@ def run_trajectory(env, policy, seed: int, options: dict | None = None) -> dict:
     def arr(key, shape=()):
         return np.array([np.asarray(s.get(key, np.full(shape, np.nan)), dtype=float) for s in samples])
 
+    plant = getattr(env.unwrapped, "plant", None)  # the plant variant's strands and bilaminar recti
+    strands = tuple(plant.strand_names) if plant is not None else STRANDS
+    layered = tuple(plant.layered) if plant is not None else MUSCLES
+
     last = samples[-1]
     start = np.asarray(last.get("start_deg", samples[0]["target_deg"]), dtype=float)
     target = np.asarray(last["target_deg"], dtype=float)
@@ -282,8 +288,9 @@ def run_trajectory(env, policy, seed: int, options: dict | None = None) -> dict:
         "error_deg": arr("gaze_error_deg"),
         "speed_deg_s": arr("eye_speed_deg_s"),
         "torsion_deg": arr("torsion_deg"),
-        "innervation": arr("innervation", (len(STRANDS),)),
-        "pulley_to_insertion_mm": arr("pulley_to_insertion_mm", (len(MUSCLES),)),
+        "innervation": arr("innervation", (len(strands),)),
+        "pulley_to_insertion_mm": arr("pulley_to_insertion_mm", (len(layered),)),
+        "strands": strands, "layered": layered,
         "start_deg": start, "target_deg": target,
         "amplitude_deg": float(np.linalg.norm(target - start)) if amp is None else float(amp),
         "success": bool(last.get("is_success", False)),
@@ -307,6 +314,7 @@ def episode_metrics(traj: dict, task: str, radius_deg: float = 0.5,
                     threshold: float = SPEED_THRESHOLD_DEG_S) -> tuple[dict, np.ndarray]:
     """Per-episode metrics of a :func:`run_trajectory` result, and the fixation-sample mask."""
     t, v, inn = traj["time_ms"], traj["speed_deg_s"], traj["innervation"]
+    idx = {n: i for i, n in enumerate(traj.get("strands", STRANDS))}
     step = np.arange(len(t)) >= 1
     # step k's innervation was decided at sample k - 1 (speed and time of the decision)
     v_dec = np.concatenate([[np.nan], np.asarray(v, dtype=float)[:-1]])
@@ -348,16 +356,16 @@ def episode_metrics(traj: dict, task: str, radius_deg: float = 0.5,
         row.update({"amplitude_deg": None, "peak_velocity_deg_s": None, "onset_ms": None, "offset_ms": None,
                     "duration_ms": None, "skewness": None, "overshoot_deg": None})
     row["ol_minus_gl"] = {
-        m: {phase: _mean(inn[mask, _IDX[f"{m}_OL"]] - inn[mask, _IDX[f"{m}_GL"]])
+        m: {phase: _mean(inn[mask, idx[f"{m}_OL"]] - inn[mask, idx[f"{m}_GL"]])
             for phase, mask in (("fixation", fix), ("saccade", main), ("pre", pre))}
-        for m in MUSCLES
+        for m in traj.get("layered", MUSCLES)
     }
     antagonist = None
     dh = float(traj["target_deg"][0] - traj["start_deg"][0])
     if task == "saccade" and traj["amplitude_deg"] > ANTAGONIST_MIN_AMPLITUDE_DEG and dh != 0.0:
         m = "MR" if dh > 0 else "LR"
-        gl, ol = _max(inn[main, _IDX[f"{m}_GL"]]), _max(inn[main, _IDX[f"{m}_OL"]])
-        both = 0.5 * (inn[:, _IDX[f"{m}_GL"]] + inn[:, _IDX[f"{m}_OL"]])
+        gl, ol = _max(inn[main, idx[f"{m}_GL"]]), _max(inn[main, idx[f"{m}_OL"]])
+        both = 0.5 * (inn[:, idx[f"{m}_GL"]] + inn[:, idx[f"{m}_OL"]])
         antagonist = {"muscle": m, "GL": gl, "OL": ol, "peak": None if gl is None else max(gl, ol),
                       "main_mean": _mean(both[main]), "pre_mean": _mean(both[pre])}
     row["antagonist_peak_innervation"] = antagonist
@@ -377,7 +385,7 @@ def summarize_episodes(rows: list[dict]) -> dict:
         "effort": s("effort"),
         "torsion_deg": {"mean_abs": s("torsion_mean_abs_deg"), "max_abs": s("torsion_max_abs_deg")},
         "ol_minus_gl": {m: {p: summary_stats([r["ol_minus_gl"][m][p] for r in rows]) for p in ("fixation", "saccade")}
-                        for m in MUSCLES},
+                        for m in (rows[0]["ol_minus_gl"] if rows else MUSCLES)},
         "antagonist_peak_innervation": summary_stats([a["peak"] for a in ant]),
         "antagonist_peak_innervation_by_layer": {k: summary_stats([a[k] for a in ant]) for k in ("GL", "OL")},
         "amplitude_deg": s("amplitude_deg"),
@@ -529,7 +537,8 @@ def evaluate(policy: str = "qp", task: str | None = None, episodes: int = 100, s
         "summary": summarize_episodes(rows),
         "saccades": {k: [r[k] for r in sacc] for k in ("amplitude_deg", "peak_velocity_deg_s", "duration_ms",
                                                         "overshoot_deg")},
-        "fixation_curve": fixation_curve(np.concatenate(fix_h), np.concatenate(fix_inn), np.concatenate(fix_p2i)),
+        "fixation_curve": fixation_curve(np.concatenate(fix_h), np.concatenate(fix_inn), np.concatenate(fix_p2i),
+                                         strands=base.plant.strand_names, layered=base.plant.layered),
         "velocity_profile_20deg": profile,
         "reference_saccade": ({"seed": seed + episodes, **REFERENCE_SACCADE} if task == "saccade" else None),
         "figures": [],

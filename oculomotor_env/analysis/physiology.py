@@ -77,6 +77,10 @@ SRC_SIMONSZ_TORSION = ("Simonsz et al. 1984: 0.45-0.75 g cm/deg (mean 0.6), huma
                        "static_stiffness.torsional_stiffness)")
 SRC_COLLINS = "Collins, O'Meara & Scott 1975 (physiology_targets muscle_tension)"
 SRC_DEMER = "Demer 2003 coordinated control postulate (pulleys move as far anteroposteriorly as their insertions)"
+SRC_BAHILL = ("Bahill & Stark: vertical saccades slower than horizontal ones, downward the slowest (physiology_targets "
+              "saccade_capability.vertical_vs_horizontal)")
+SRC_BECKER = ("Becker & Juergens 1990: oblique vector velocity only slightly above the cardinal one (physiology_targets "
+              "saccade_capability.oblique_vector_velocity); 1.15 set before measuring")
 
 # Tolerances: stated before fitting; "no overshoot" and "about 15 deg" are
 # given numbers here: 0.1 deg (the reproduction's final-error scale) and 5-25 deg.
@@ -113,7 +117,23 @@ TARGETS: dict[str, Target] = {t.name: t for t in (
     Target("collins_parabola_MR", "QP fixation: MR force parabolic (SSE linear / SSE quadratic)", 2.0, None, "-", SRC_COLLINS, False),
     Target("aph_slope_LR", "constrained QP, -30..30 deg: LR pulley AP travel / insertion AP travel", 0.5, None, "-", SRC_DEMER, False),
     Target("aph_slope_MR", "constrained QP, -30..30 deg: MR pulley AP travel / insertion AP travel", 0.5, None, "-", SRC_DEMER, False),
+    # the vertical recti's pulleys: measured on plants whose SR and IR are bilaminar (VARIANT_TARGETS)
+    Target("aph_slope_SR", "constrained QP, vertical -30..30 deg: SR pulley AP travel / insertion AP travel", 0.5, None, "-",
+           SRC_DEMER, False),
+    Target("aph_slope_IR", "constrained QP, vertical -30..30 deg: IR pulley AP travel / insertion AP travel", 0.5, None, "-",
+           SRC_DEMER, False),
+    # direction-specific capacity: maximal pulses from matched 20 deg eccentricities (off_direction_pulses)
+    Target("capacity_vertical_over_horizontal", "maximal pulses from 20 deg OFF: fastest vertical / fastest horizontal",
+           None, 1.0, "-", SRC_BAHILL, False),
+    Target("capacity_down_over_up", "maximal pulses from 20 deg OFF: depression / elevation", None, 1.0, "-", SRC_BAHILL, False),
+    Target("capacity_oblique_over_cardinal", "maximal pulses from 20 deg OFF: fastest oblique / fastest cardinal",
+           None, 1.15, "-", SRC_BECKER, False),
+    Target("cocontraction_ratio", "co-contraction of LR and MR, then one released: peak velocity / maximal pulse's",
+           None, 1.0, "-", "Robinson 1964 (overdamped: no stored-energy catapult)", False),
 )}
+
+#: Targets that only a plant with bilaminar vertical recti can measure: on others they are left out.
+VARIANT_TARGETS = ("aph_slope_SR", "aph_slope_IR")
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -155,7 +175,7 @@ def passive_release(plant: Plant, controller, start_deg: float = 20.0, duration:
     plant.step(int(round(3.0 / plant.dt)))
     rest = horizontal_deg(plant)
     settle(plant, controller, (start_deg, 0.0))
-    plant.set_innervation(np.zeros(8))
+    plant.set_innervation(np.zeros(plant.n_strands))
     pos = _run(plant, duration, lambda: horizontal_deg(plant)) - rest
     t = np.arange(len(pos)) * plant.dt
     d0 = pos[0]
@@ -179,8 +199,8 @@ def maximal_pulse(plant: Plant, controller, start_deg: float = -20.0, amplitude:
     """From a settled fixation at ``start_deg`` (adducted: LR's OFF direction): LR_GL and LR_OL
     at 1, all else 0, until the eye has turned ``amplitude`` deg; the peak velocity."""
     settle(plant, controller, (start_deg, 0.0))
-    pulse = np.zeros(8)
-    pulse[[_LR_GL, _LR_OL]] = 1.0
+    pulse = np.zeros(plant.n_strands)
+    pulse[[_LR_GL, _LR_OL]] = 1.0  # LR and MR lead the strand order on every variant
     plant.set_innervation(pulse)
     peak, t = 0.0, 0.0
     x0 = horizontal_deg(plant)
@@ -193,12 +213,14 @@ def maximal_pulse(plant: Plant, controller, start_deg: float = -20.0, amplitude:
     return {"peak_velocity_deg_s": peak, "time_to_amplitude_s": t if t < limit_s else None}
 
 
-def _bang_bang_controls(rng: np.random.Generator, n_seq: int, n_steps: int, dt: float, nu: int) -> np.ndarray:
-    """Random bang-bang innervation: every strand switches between 0 and 1 at random times
+def _bang_bang_controls(rng: np.random.Generator, n_seq: int, n_steps: int, dt: float, nu: int,
+                        n_strands: int = 8) -> np.ndarray:
+    """Random bang-bang innervation: every strand (the first ``n_strands`` of the ``nu`` controls;
+    the rest drive the orbital tissue and stay 0) switches between 0 and 1 at random times
     (intervals 10-150 ms), held in each interval."""
     ctrl = np.zeros((n_seq, n_steps, nu))
     for s in range(n_seq):
-        for j in range(8):
+        for j in range(n_strands):
             k, level = 0, float(rng.integers(2))
             while k < n_steps:
                 run = int(rng.uniform(0.01, 0.15) / dt)
@@ -250,7 +272,7 @@ def catapult(plant: Plant, pulse_peak: float, n_random: int = 1000, seed: int = 
     nu = plant.model.nu
     co = peak_speeds(plant, _cocontraction_controls(n_steps, plant.dt, nu))
     rng = np.random.default_rng(seed)
-    bb_u = _bang_bang_controls(rng, n_random, n_steps, plant.dt, nu) if n_random else None
+    bb_u = _bang_bang_controls(rng, n_random, n_steps, plant.dt, nu, plant.n_strands) if n_random else None
     bb = peak_speeds(plant, bb_u) if n_random else np.zeros(0)
     peak = float(max(co.max(), bb.max() if len(bb) else 0.0))
     out = {"cocontraction_peak_deg_s": float(co.max()), "bang_bang_peak_deg_s": float(bb.max()) if len(bb) else None,
@@ -264,9 +286,10 @@ def catapult(plant: Plant, pulse_peak: float, n_random: int = 1000, seed: int = 
 
 #: Single and paired full pulses from the settled primary rest (diagnosis of the catapult ratio):
 #: which muscle groups, alone or together, turn the globe faster than the maximal LR pulse.
+#: Groups are muscles: a bilaminar one contributes both layers (so the groups hold on every variant).
 PULSE_GROUPS = {
-    "LR (GL+OL)": ("LR_GL", "LR_OL"),
-    "MR (GL+OL)": ("MR_GL", "MR_OL"),
+    "LR (GL+OL)": ("LR",),
+    "MR (GL+OL)": ("MR",),
     "SR": ("SR",),
     "IR": ("IR",),
     "SO": ("SO",),
@@ -275,19 +298,22 @@ PULSE_GROUPS = {
     "IR+SO (depression)": ("IR", "SO"),
     "SR+SO (intorsion)": ("SR", "SO"),
     "IR+IO (extorsion)": ("IR", "IO"),
-    "LR+SR+IO (oblique)": ("LR_GL", "LR_OL", "SR", "IO"),
+    "LR+SR+IO (oblique)": ("LR", "SR", "IO"),
 }
+
+
+def _strands_of(plant: Plant, muscles) -> list[int]:
+    """Indices of the strands of ``muscles`` (both layers of a bilaminar one)."""
+    return [i for i, s in enumerate(plant.strand_names) if s.split("_")[0] in muscles]
 
 
 def directional_pulses(plant: Plant, duration: float = 0.3) -> dict:
     """Peak speed (deg/s; 3-D and horizontal) of each :data:`PULSE_GROUPS` group at full innervation,
     all else 0, from the settled primary rest (``mujoco.rollout``, one call)."""
-    from oculomotor_env.model import STRANDS
-
     n = int(round(duration / plant.dt))
     u = np.zeros((len(PULSE_GROUPS), n, plant.model.nu))
     for i, group in enumerate(PULSE_GROUPS.values()):
-        u[i, :, [STRANDS.index(s) for s in group]] = 1.0
+        u[i, :, _strands_of(plant, group)] = 1.0
     speed, horizontal = peak_speeds(plant, u), peak_speeds(plant, u, horizontal=True)
     return {name: {"peak_deg_s": float(a), "horizontal_peak_deg_s": float(b)}
             for name, a, b in zip(PULSE_GROUPS, speed, horizontal)}
@@ -312,9 +338,7 @@ def off_direction_pulses(plant: Plant, controller, eccentricity_deg: float = 20.
         u = np.asarray(d, float) / np.linalg.norm(d)
         settle(plant, controller, tuple(-eccentricity_deg * u))
         pulse = np.zeros(plant.n_strands)
-        for i, s in enumerate(plant.strand_names):
-            if s.split("_")[0] in muscles:
-                pulse[i] = 1.0
+        pulse[_strands_of(plant, muscles)] = 1.0
         plant.set_innervation(pulse)
         g0, peak, t = plant.fick_deg[:2].copy(), 0.0, 0.0
         while t < limit_s:
@@ -325,6 +349,34 @@ def off_direction_pulses(plant: Plant, controller, eccentricity_deg: float = 20.
                 break
         out[name] = {"peak_deg_s": peak, "time_to_amplitude_s": t if t < limit_s else None}
     return out
+
+
+def torque_capacity_gmm(plant: Plant) -> dict:
+    """The agonists' maximal isometric torque on the globe in each :data:`OFF_DIRECTION_GROUPS`
+    direction at the primary position, gf mm: sum over each agonist strand of its maximal force
+    times its moment arm along the direction (an orbital layer pulls its pulley, not the globe: 0).
+    A diagnosis of the direction-specific capacity (statics only: no force-length, no tissue)."""
+    plant.reset()
+    plant.step(1)  # tendon Jacobians at the primary position
+    arms = plant.moment_arms_mm()  # +z adduction, -y elevation
+    f_max = plant.model.actuator_gainprm[: plant.n_strands, 2] / GF  # MuJoCo muscle force scale (N) -> gf
+    out = {}
+    for name, (d, muscles) in OFF_DIRECTION_GROUPS.items():
+        axis = np.array([0.0, -d[1], -d[0]]) / np.hypot(*d)  # the torque that turns the eye along d
+        idx = _strands_of(plant, muscles)
+        out[name] = float(sum(f_max[i] * max(0.0, float(arms[i] @ axis)) for i in idx))
+    return out
+
+
+def capacity_values(pulses: dict) -> dict:
+    """The direction-capacity ratios from :func:`off_direction_pulses`."""
+    pk = {k: v["peak_deg_s"] for k, v in pulses.items()}
+    horizontal, vertical = max(pk["abduction"], pk["adduction"]), max(pk["elevation"], pk["depression"])
+    cardinal = max(horizontal, vertical)
+    oblique = max(pk[k] for k in OFF_DIRECTION_GROUPS if "-" in k)
+    return {"capacity_vertical_over_horizontal": vertical / horizontal if horizontal > 0 else float("inf"),
+            "capacity_down_over_up": pk["depression"] / pk["elevation"] if pk["elevation"] > 0 else float("inf"),
+            "capacity_oblique_over_cardinal": oblique / cardinal if cardinal > 0 else float("inf")}
 
 
 def _held_displacement(plant: Plant, controller, torque_nm: float, axis: int, direction: float, hold_s: float) -> list[float]:
@@ -416,9 +468,20 @@ def fixation_targets(fixation: dict) -> dict:
     return out
 
 
+def vertical_fixation_targets(fixation: dict) -> dict:
+    """The APH slope of the vertical recti's pulleys (where they have them) from a vertical fixation
+    sweep (:func:`oculomotor_env.analysis.reproduce.fixation_sweep` with ``vertical=True``)."""
+    from scipy import stats
+
+    ap = fixation.get("ap_mm", {})
+    return {f"aph_slope_{m}": float(stats.linregress(ap[m]["insertion"], ap[m]["pulley"]).slope)
+            for m in ("SR", "IR") if m in ap}
+
+
 # ------------------------------------------------------------------------------ all together
-def measure(plant: Plant, controller=None, *, n_random: int = 1000, seed: int = 0) -> dict:
-    """Every objective measurement (the fixation-sweep targets come from :func:`fixation_targets`)."""
+def measure(plant: Plant, controller=None, *, n_random: int = 1000, seed: int = 0, capacity: bool = False) -> dict:
+    """Every objective measurement (the fixation-sweep targets come from :func:`fixation_targets`);
+    ``capacity``: also the direction-specific maximal pulses (validation only)."""
     if controller is None:
         from agents.qp import QPController
 
@@ -429,7 +492,10 @@ def measure(plant: Plant, controller=None, *, n_random: int = 1000, seed: int = 
     stiff = static_stiffness(plant, controller)
     torsion = torsional_stiffness(plant, controller)
     sac = qp_saccade(plant, controller)
-    return {"release": rel, "pulse": pulse, "catapult": cat, "stiffness": stiff, "torsional_stiffness": torsion, "saccade": sac}
+    out = {"release": rel, "pulse": pulse, "catapult": cat, "stiffness": stiff, "torsional_stiffness": torsion, "saccade": sac}
+    if capacity:
+        out["off_direction_pulses"] = off_direction_pulses(plant, controller)
+    return out
 
 
 def values_of(measured: dict) -> dict:
@@ -446,7 +512,10 @@ def values_of(measured: dict) -> dict:
         "saccade_agonist_increment_g": sac["agonist_increment_g"],
         "saccade_antagonist_peak_g": sac["antagonist_peak_g"],
         "saccade_antagonist_innervation": sac["antagonist_innervation"],
+        "cocontraction_ratio": measured["catapult"].get("cocontraction_ratio"),
     }
+    if "off_direction_pulses" in measured:
+        v.update(capacity_values(measured["off_direction_pulses"]))
     v.update(measured.get("fixation_targets", {}))
     return v
 
@@ -456,6 +525,8 @@ def check_all(values: dict) -> list[dict]:
     rows = []
     for name, t in TARGETS.items():
         value = values.get(name)
+        if value is None and name in VARIANT_TARGETS:
+            continue  # the plant has no pulley for it
         rows.append({"name": name, "description": t.description, "value": value, "target": t.describe(),
                      "pass": t.passes(value), "residual": t.residual(value), "role": "objective" if t.objective else "validation",
                      "source": t.source})

@@ -49,6 +49,7 @@ def blocks(results: dict | None = None) -> dict[str, str]:
     out["calibration"] = _first_table(ROOT / "docs" / "calibration" / "report.md")
     out["headline"] = headline_table(BENCHMARK / "comparison_saccade" / "comparison.md")
     out["olgl"] = olgl_table(ROOT / "docs" / "ol_gl_study_v2" / "study.json")
+    out["variant"] = _first_table(ROOT / "docs" / "variant" / "report.md")
     return out
 
 

@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from oculomotor_env.analysis.figures import save_figure as _save
-from oculomotor_env.model import STRANDS
+from oculomotor_env.params import DEFAULT_VARIANT, MUSCLES
 from oculomotor_env.plant import Plant
 
 # Table 1 of the paper: vertical pulley shift (mm, + superior) in 30 deg supra/infraduction
@@ -41,6 +41,9 @@ SRC_FIG3 = "paper Fig. 3 text; Collins, O'Meara & Scott 1975 (MR ~25 g at 30 deg
 SRC_FIG3_SUSP = "paper Fig. 3 text: suspension forces 3-13 g, anterior superior the largest (the check widens the range to 1-20 g)"
 SRC_FIG4 = "paper Fig. 4 and text; Collins 1975; Scott & Collins 1973 (antagonist silent for saccades > 10 deg)"
 SRC_TORSION = "Listing's law: plane thickness SD < 1 deg (ref:validation.listing_law)"
+SRC_VERTICAL_SIDESLIP = ("the paper's bound for LR/MR in vertical duction (sideslip < 0.4 mm), applied to SR/IR in horizontal "
+                         "duction; Simonsz et al. 1985 (CT): no consistent sideways displacement of the vertical recti")
+VERTICAL_SIDESLIP_MM = 0.4
 
 
 @dataclass
@@ -62,9 +65,9 @@ class Snapshot:
 
     @classmethod
     def of(cls, plant: Plant, with_paths: bool = False) -> "Snapshot":
-        paths = {n: strand_path_mm(plant, n) for n in ("LR_GL", "LR_OL", "MR_GL", "MR_OL")} if with_paths else {}
+        paths = {f"{m}_{k}": strand_path_mm(plant, f"{m}_{k}") for m in plant.layered for k in ("GL", "OL")} if with_paths else {}
         if with_paths:
-            paths.update({f"{m}_tube": tube_segment_mm(plant, m) for m in ("LR", "MR")})
+            paths.update({f"{m}_tube": tube_segment_mm(plant, m) for m in plant.layered})
         torque = -plant.moment_arms_mm()[:, 2] * plant.tension_g  # -z is abduction
         return cls(plant.fick_deg, plant.torsion_deg, plant.eye_speed_deg_s, plant.innervation, plant.tension_g,
                    plant.suspension_force_g, plant.pulley_position_mm.copy(), plant.pulley_to_insertion_mm.copy(), paths,
@@ -128,11 +131,45 @@ def table1(plant, controller, duration=0.3, with_paths=False) -> tuple[dict, dic
     return out, shots
 
 
-def fixation_sweep(plant, controller, positions, duration=0.3, progress: Callable | None = None) -> dict:
+def vertical_recti(plant, controller, duration=0.3, with_paths=False) -> tuple[dict, dict]:
+    """The bilaminar vertical recti's pulleys in 30 deg abduction and adduction against central gaze
+    (plants whose SR and IR have pulley tubes): the tube's displacement resolved in its own rest
+    frame, mm: ``sideways`` (horizontal, perpendicular to the tube axis, + nasal: the sideslip),
+    ``axial`` (+ anterior) and ``outward`` (+ away from the visual axis); and ``along_ol``, the cosine
+    between the displacement and the orbital layer's line of pull (tube to origin): near 1 when the
+    OL drags the tube toward the orbital apex; and the OL's innervation there and in central gaze."""
+    shots = {name: settle_fixation(plant, controller, g, duration, with_paths)
+             for name, g in (("central", (0.0, 0.0)), ("abduction", (30.0, 0.0)), ("adduction", (-30.0, 0.0)))}
+    out = {}
+    for i, m in enumerate(plant.layered):
+        if m not in ("SR", "IR"):
+            continue
+        axes = np.zeros(9)
+        mujoco.mju_quat2Mat(axes, plant.model.body(f"{m}_tube").quat)  # the tube only translates
+        sideways, axial = axes.reshape(3, 3)[:, 1], axes.reshape(3, 3)[:, 0]  # + nasal, + anterior
+        c = shots["central"].pulley_position_mm[i]
+        outward = np.array([0.0, c[1], c[2]]) / np.hypot(c[1], c[2])  # from the visual axis to the pulley
+        pull = plant.model.site(f"{m}_origin").pos * 1e3 - c  # the origin is fixed in the head
+        pull /= np.linalg.norm(pull)
+        out[m] = {}
+        for gaze in ("abduction", "adduction"):
+            d = shots[gaze].pulley_position_mm[i] - c
+            out[m][gaze] = {"sideways_mm": float(d @ sideways), "axial_mm": float(d @ axial), "outward_mm": float(d @ outward),
+                            "along_ol": float(d @ pull / max(np.linalg.norm(d), 1e-12)),
+                            "ol_innervation": float(shots[gaze].innervation[plant.strand_names.index(f"{m}_OL")]),
+                            "ol_innervation_central": float(shots["central"].innervation[plant.strand_names.index(f"{m}_OL")])}
+    return out, shots
+
+
+def fixation_sweep(plant, controller, positions, duration=0.3, progress: Callable | None = None,
+                   vertical: bool = False) -> dict:
+    """Settled QP fixations at ``positions`` (deg) along the horizontal meridian (``vertical``: the
+    vertical one): innervations, tensions, suspension forces, and the pulleys' AP travel."""
     suspensions = plant.suspension_names
+    strands = plant.strand_names
     rows = []
-    for h in positions:
-        rows.append(settle_fixation(plant, controller, (float(h), 0.0), duration))
+    for x in positions:
+        rows.append(settle_fixation(plant, controller, (0.0, float(x)) if vertical else (float(x), 0.0), duration))
         if progress:
             progress()
     T = np.array([r.tension_g for r in rows])
@@ -141,20 +178,21 @@ def fixation_sweep(plant, controller, positions, duration=0.3, progress: Callabl
     A = np.array([r.innervation for r in rows])
     return {
         "positions_deg": [float(h) for h in positions],
-        "reached_deg": [float(r.fick_deg[0]) for r in rows],
-        "innervation": {n: A[:, i].tolist() for i, n in enumerate(STRANDS)},
+        "reached_deg": [float(r.fick_deg[1 if vertical else 0]) for r in rows],
+        "innervation": {n: A[:, i].tolist() for i, n in enumerate(strands)},
         "tension_g": {
             "LR_GL": T[:, 0].tolist(), "LR_OL": T[:, 1].tolist(), "LR_insertion": Ti[:, 0].tolist(),
             "MR_GL": T[:, 2].tolist(), "MR_OL": T[:, 3].tolist(), "MR_insertion": Ti[:, 1].tolist(),
-            **{n: T[:, i].tolist() for i, n in enumerate(STRANDS) if n not in ("LR_GL", "LR_OL", "MR_GL", "MR_OL")},
+            **{n: T[:, i].tolist() for i, n in enumerate(strands) if n not in ("LR_GL", "LR_OL", "MR_GL", "MR_OL")},
         },
         "suspension_force_g": {n: S[:, i].tolist() for i, n in enumerate(suspensions)},
-        "horizontal_torque_gmm": {n: [float(r.horizontal_torque_gmm[i]) for r in rows] for i, n in enumerate(STRANDS)},
+        "horizontal_torque_gmm": {n: [float(r.horizontal_torque_gmm[i]) for r in rows] for i, n in enumerate(strands)},
         "pulley_to_insertion_mm": {"LR": [float(r.pulley_to_insertion_mm[0]) for r in rows],
                                    "MR": [float(r.pulley_to_insertion_mm[1]) for r in rows]},
         # anteroposterior (x) positions of each pulley and its insertion, mm: the APH's coordination
         "ap_mm": {m: {"pulley": [float(r.pulley_position_mm[i, 0]) for r in rows],
-                      "insertion": [float(r.insertion_position_mm[i, 0]) for r in rows]} for i, m in enumerate(("LR", "MR"))},
+                      "insertion": [float(r.insertion_position_mm[MUSCLES.index(m), 0]) for r in rows]}
+                  for i, m in enumerate(plant.layered)},
     }
 
 
@@ -188,8 +226,8 @@ def saccade(plant, controller, amplitude=30.0, pre=0.15, post=0.25, progress: Ca
         "t_ms": t,
         "position_deg": pos.tolist(),
         "velocity_deg_s": vel.tolist(),
-        "innervation": {s: inn[:, i].tolist() for i, s in enumerate(STRANDS)},
-        "tension_g": {s: ten[:, i].tolist() for i, s in enumerate(STRANDS)},
+        "innervation": {s: inn[:, i].tolist() for i, s in enumerate(plant.strand_names)},
+        "tension_g": {s: ten[:, i].tolist() for i, s in enumerate(plant.strand_names)},
         "insertion_tension_g": {"LR": ins[:, 0].tolist(), "MR": ins[:, 1].tolist()},
         "peak_velocity_deg_s": float(speed.max()),
         "duration_ms": float(t[offset] - t[onset]) if len(moving) else 0.0,
@@ -229,7 +267,7 @@ def load_sharing_sensitivity(plant, make_controller, duration=0.3, weights=LOAD_
     how much of the Collins miss the min-||A||^2 cost's load sharing explains."""
     rows = []
     for k in weights:
-        ctrl = make_controller(effort_weights={m: float(k) for m in CYCLOVERTICAL})
+        ctrl = make_controller(effort_weights={s: float(k) for s in plant.strand_names if s.split("_")[0] in CYCLOVERTICAL})
         row = {"weight": float(k)}
         for name, h in (("adduction_30", -30.0), ("primary", 0.0), ("abduction_30", 30.0)):
             shot = settle_fixation(plant, ctrl, (h, 0.0), duration)
@@ -252,8 +290,20 @@ def _fit_gain(x, y) -> float:
     return sse[0] / max(sse[1], 1e-12)
 
 
-def evaluate_checks(results: dict) -> list[dict]:
+def vertical_recti_checks(vertical: dict) -> list[dict]:
+    """|sideslip| of each bilaminar vertical rectus in 30 deg abduction and adduction (from
+    :func:`vertical_recti`; empty for plants whose SR and IR have fixed pulleys)."""
     checks = []
+    for m, gazes in vertical.items():
+        for gaze, d in gazes.items():
+            v = d["sideways_mm"]
+            checks.append(_check(f"Vertical recti: {m} pulley sideslip in 30 deg {gaze}", round(v, 3),
+                                 f"|sideslip| <= {VERTICAL_SIDESLIP_MM} mm", SRC_VERTICAL_SIDESLIP, abs(v) <= VERTICAL_SIDESLIP_MM))
+    return checks
+
+
+def evaluate_checks(results: dict) -> list[dict]:
+    checks = vertical_recti_checks(results.get("vertical_recti", {}))
     t1 = results["table1"]
     for m in ("LR", "MR"):
         for k in ("supraduction_mm", "infraduction_mm"):
@@ -379,7 +429,8 @@ def _plots(results: dict, shots: dict, out: Path) -> list[str]:
     fx = results["fixation"]
     pos = np.asarray(fx["positions_deg"])
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for s, st in zip(STRANDS, ("-", "--", "-", "--", ":", ":", ":", ":")):
+    for s in fx["innervation"]:
+        st = "--" if s.endswith("_OL") else ("-" if s[:2] in ("LR", "MR") or s.endswith("_GL") else ":")
         col = {"LR": "tab:red", "MR": "tab:blue"}.get(s[:2], None)
         ax.plot(pos, fx["innervation"][s], st, color=col, marker="o" if s[:2] in ("LR", "MR") else None, ms=3,
                 lw=2 if col else 1, label=s)
@@ -441,6 +492,36 @@ def _plots(results: dict, shots: dict, out: Path) -> list[str]:
 
 
 # ---------------------------------------------------------------------------------- report
+def _vertical_paths_figure(shots: dict, out: Path) -> str:
+    """SR and IR paths, seen from above (the head's x-y plane), in abduction, central gaze, adduction."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    colors = {"abduction": "tab:red", "central": "k", "adduction": "tab:blue"}
+    for ax, m in zip(axes, ("SR", "IR")):
+        ax.add_patch(plt.Circle((0, 0), 12.0, fill=False, color="0.6"))
+        for name, shot in shots.items():
+            for layer, style in (("GL", "-"), ("OL", "--")):
+                p = shot.paths_mm[f"{m}_{layer}"]
+                ax.plot(p[:, 0], p[:, 1], style, color=colors[name], lw=1.6 if layer == "GL" else 1.2,
+                        label=f"{name} {layer}" if m == "SR" else None)
+            tube = shot.paths_mm[f"{m}_tube"]
+            ax.plot(tube[:, 0], tube[:, 1], "-", color=colors[name], lw=7, alpha=0.3, solid_capstyle="butt")
+        ax.set_title(f"{m}: GL (solid), OL (dashed), pulley tube (band)")
+        ax.set_xlabel("anterior (mm)")
+        ax.set_aspect("equal")
+        ax.set_xlim(-36, 14)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("nasal (mm)")
+    axes[0].legend(fontsize=7, ncol=3, loc="lower left")
+    fig.suptitle("SR and IR paths in 30 deg abduction, central gaze and 30 deg adduction (seen from above)")
+    fig.tight_layout()
+    return _save(fig, out / "figure1_vertical_recti_paths.png")
+
+
 def _controller_phrase(results: dict) -> str:
     """"QP controller defaults", or the settings that differ from them (the report's first line says so)."""
     changed = [f"{k} {v}" for k, v in (results.get("controller_kwargs") or {}).items()]
@@ -458,7 +539,7 @@ def write_report(results: dict, figures: list[str], out: Path) -> Path:
         "# Reproduction of Wei, Mutawak & Demer (active pulley model)",
         "",
         f"Generated by `oculomotor reproduce` with MuJoCo {results['mujoco_version']}, plant parameters "
-        f"`{results['params']}`, {_controller_phrase(results)}. **{n_pass} of {len(checks)} checks pass.** "
+        f"`{results['params']}`, plant variant `{results.get('variant', DEFAULT_VARIANT)}`, {_controller_phrase(results)}. **{n_pass} of {len(checks)} checks pass.** "
         "Targets and tolerances are fixed in `oculomotor_env/analysis/reproduce.py` with their sources, "
         "never tuned to the result.",
         "",
@@ -493,13 +574,13 @@ def write_report(results: dict, figures: list[str], out: Path) -> Path:
         "The QP minimises ||A||^2 over all eight strands, so the vertical recti and obliques, whose "
         "vertical and torsional actions cancel in pairs, share the horizontal load with LR and MR.",
         "",
-        "| position | " + " | ".join(STRANDS) + " |",
-        "|---|" + "---|" * len(STRANDS),
+        "| position | " + " | ".join(results["fixation"]["horizontal_torque_gmm"]) + " |",
+        "|---|" + "---|" * len(results["fixation"]["horizontal_torque_gmm"]),
     ]
     fx = results["fixation"]
     for j, h in enumerate(fx["positions_deg"]):
         if h in (min(fx["positions_deg"]), max(fx["positions_deg"])):
-            lines.append(f"| {h:g} deg | " + " | ".join(f"{fx['horizontal_torque_gmm'][n][j]:.0f}" for n in STRANDS) + " |")
+            lines.append(f"| {h:g} deg | " + " | ".join(f"{v[j]:.0f}" for v in fx["horizontal_torque_gmm"].values()) + " |")
     ten = fx["tension_g"]
     lines += [
         "",
@@ -516,6 +597,23 @@ def write_report(results: dict, figures: list[str], out: Path) -> Path:
                 gl, ins = ten[f"{m}_GL"][j], ten[f"{m}_insertion"][j]
                 cells += [f"{gl:.1f}", f"{ins - gl:+.1f}", f"{ins:.1f}"]
             lines.append(f"| {h:g} deg | " + " | ".join(cells) + " |")
+    vr = results.get("vertical_recti")
+    if vr:
+        lines += [
+            "",
+            "## The vertical recti's pulleys in horizontal duction (mm, 30 deg vs central gaze)",
+            "",
+            "Each tube's displacement in its rest frame: sideways (the sideslip; + nasal), axial (+ anterior) and "
+            f"outward (+ away from the visual axis). Target: |sideslip| <= {VERTICAL_SIDESLIP_MM} mm "
+            f"({SRC_VERTICAL_SIDESLIP}).",
+            "",
+            "| muscle | gaze | sideslip | axial | outward | cosine with the OL's line of pull | OL innervation (central) |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for m, gazes in vr.items():
+            for gaze, d in gazes.items():
+                lines.append(f"| {m} | {gaze} | {d['sideways_mm']:+.2f} | {d['axial_mm']:+.2f} | {d['outward_mm']:+.2f} | "
+                             f"{d['along_ol']:+.2f} | {d['ol_innervation']:.3f} ({d['ol_innervation_central']:.3f}) |")
     ls = results.get("load_sharing")
     if ls:
         lines += [
@@ -559,14 +657,17 @@ def write_report(results: dict, figures: list[str], out: Path) -> Path:
 
 
 def reproduce(out_dir: str | Path, *, positions: Iterable[float] | None = None, settle: float = 0.3,
-              params=None, controller_kwargs: dict | None = None, progress: bool = True, figures: bool = True) -> dict:
-    """Run every part, write figures, ``results.json`` and ``report.md`` to ``out_dir``."""
+              params=None, controller_kwargs: dict | None = None, progress: bool = True, figures: bool = True,
+              variant: str = DEFAULT_VARIANT) -> dict:
+    """Run every part on plant ``variant``, write figures, ``results.json`` and ``report.md`` to
+    ``out_dir``. On a variant whose SR and IR have pulleys, their sideslip in horizontal duction
+    is checked as well."""
     from agents.qp import QPController
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     positions = list(np.arange(-30.0, 30.01, 5.0) if positions is None else positions)
-    plant = Plant(params)
+    plant = Plant(params, variant=variant)
     kwargs = dict(controller_kwargs or {})
 
     def make(**extra):
@@ -583,15 +684,17 @@ def reproduce(out_dir: str | Path, *, positions: Iterable[float] | None = None, 
     bar.update(8, "torsion")
     load_sharing = load_sharing_sensitivity(plant, make, settle)
     bar.update(3 * len(LOAD_SHARING_WEIGHTS), "load sharing")
+    vr, vr_shots = vertical_recti(plant, ctrl, settle, with_paths=True) if {"SR", "IR"} & set(plant.layered) else ({}, {})
     bar.close()
     diffs = [abs(t1[m][k] - EMPIRICAL_TABLE1[m][k]) for m in ("LR", "MR") for k in ("supraduction_mm", "infraduction_mm")]
     results = {
         "mujoco_version": mujoco.__version__,
         "python_version": platform.python_version(),
         "params": _display_path(plant.params.origin),
+        "variant": plant.variant,
         "controller": {**{k: getattr(ctrl, k) for k in ("w_a", "w_x", "position_gain", "differential", "control_interval",
                                                         "horizon", "torsion")},
-                       "effort_weights": dict(zip(STRANDS, ctrl.effort_weights.tolist()))},
+                       "effort_weights": dict(zip(plant.strand_names, ctrl.effort_weights.tolist()))},
         "controller_kwargs": {k: v for k, v in kwargs.items() if k != "effort_weights"},
         "table1": t1,
         "table1_empirical": EMPIRICAL_TABLE1,
@@ -602,8 +705,12 @@ def reproduce(out_dir: str | Path, *, positions: Iterable[float] | None = None, 
         "torsion_deg": tor,
         "load_sharing": load_sharing,
     }
+    if vr:
+        results["vertical_recti"] = vr
     results["checks"] = evaluate_checks(results)
     fig_files = _plots(results, shots, out) if figures else []
+    if figures and vr_shots:
+        fig_files.append(_vertical_paths_figure(vr_shots, out))
     tmp = out / "results.json.tmp"
     tmp.write_text(json.dumps(results, indent=1))
     tmp.replace(out / "results.json")

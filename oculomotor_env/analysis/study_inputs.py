@@ -142,7 +142,8 @@ def find_trials(experiment: str | Path) -> tuple[dict, list[dict]]:
 
 
 def _recording(env):
-    """The env with a per-step log of the LR and MR pulley and insertion AP (x) positions (mm)."""
+    """The env with a per-step log of the AP (x) positions (mm) of every moving pulley, then of those
+    recti's insertions (LR, MR; the four_recti variant adds SR, IR)."""
     import gymnasium as gym
 
     class Recorder(gym.Wrapper):
@@ -152,7 +153,7 @@ def _recording(env):
 
         def _sample(self):
             p = self.env.unwrapped.plant
-            self.log.append(np.concatenate([p.pulley_position_mm[:, 0], p.insertion_position_mm[:2, 0]]))
+            self.log.append(np.concatenate([p.pulley_position_mm[:, 0], p.insertion_position_mm[p._layered_insertion, 0]]))
 
         def reset(self, **kw):
             out = self.env.reset(**kw)
@@ -181,6 +182,7 @@ def evaluate_trial(agent: str, episodes: int, seed: int, trust: bool = False, ta
                                                     controller_kwargs=controller_kwargs, trust=trust)
     env = _recording(env)
     radius = float(getattr(env.unwrapped, "success_radius_deg", 0.5))
+    strands = tuple(env.unwrapped.plant.strand_names)
     rows, fh, finn, fp2i, ap, tert, post = [], [], [], [], [], [], []
     try:
         for i in range(episodes):
@@ -199,21 +201,24 @@ def evaluate_trial(agent: str, episodes: int, seed: int, trust: bool = False, ta
     finally:
         env.close()
     m = {"task": task, "episodes": episodes, "seed": seed, "measures_version": MEASURES_VERSION}
-    for mu in MUSCLES:
+    layered = tuple(rows[0]["ol_minus_gl"]) if rows else MUSCLES  # LR, MR (and SR, IR on the four_recti variant)
+    for mu in layered:
         for ph in STUDY_PHASES:
             m[f"omg_{mu}_{ph}"] = _mean_or_none([r["ol_minus_gl"][mu][ph] for r in rows])
-    curve = fixation_curve(np.concatenate(fh), np.concatenate(finn), np.concatenate(fp2i))
-    m["omg_by_gaze"] = {f"{b['center_deg']:g}": {mu: b["ol_minus_gl"].get(mu) for mu in MUSCLES} for b in curve
+    curve = fixation_curve(np.concatenate(fh), np.concatenate(finn), np.concatenate(fp2i), strands=strands,
+                           layered=layered)
+    m["omg_by_gaze"] = {f"{b['center_deg']:g}": {mu: b["ol_minus_gl"].get(mu) for mu in layered} for b in curve
                         if b.get("n")}
     ants = [r["antagonist_peak_innervation"] for r in rows if r["antagonist_peak_innervation"]]
     peaks = [a["peak"] for a in ants if a.get("peak") is not None]
     m["antagonist_n"] = len(peaks)
     m["antagonist_peak"] = float(np.mean(peaks)) if peaks else None
     m["antagonist_silenced"] = float(np.mean([p < SILENT for p in peaks])) if peaks else None
-    apx = np.concatenate(ap) if ap else np.zeros((0, 4))
-    for k, mu in enumerate(MUSCLES):
-        ok = np.isfinite(apx[:, k]) & np.isfinite(apx[:, 2 + k]) if apx.size else np.zeros(0, bool)
-        x, y = apx[ok, 2 + k], apx[ok, k]
+    n = len(layered)
+    apx = np.concatenate(ap) if ap else np.zeros((0, 2 * n))
+    for k, mu in enumerate(layered):
+        ok = np.isfinite(apx[:, k]) & np.isfinite(apx[:, n + k]) if apx.size else np.zeros(0, bool)
+        x, y = apx[ok, n + k], apx[ok, k]
         m[f"aph_slope_{mu}"] = float(stats.linregress(x, y).slope) if x.size >= 3 and np.ptp(x) > 1e-9 else None
     tv = np.concatenate(tert) if tert else np.zeros(0)
     m["tertiary_torsion_deg"] = float(tv.mean()) if tv.size else None

@@ -97,6 +97,77 @@ def tune(out_dir: str | Path, grid: dict | None = None, params=None, progress: b
     return result
 
 
+#: The four_recti variant's SR and IR tubes: the outer suspensions' orientation (sideways and
+#: outward components of their origin offsets, mm) and a common multiplier of their stiffness.
+GRID_VERTICAL = {
+    "outer_offset_sideways": [8.0, 12.0],
+    "outer_offset_outward": [2.0, 6.0],
+    "outer_stiffness_factor": [1.0, 2.0, 3.0, 4.0],
+}
+
+
+def vertical_overrides_for(candidate: dict, params) -> dict:
+    ov = {}
+    for m in ("SR", "IR"):
+        for end in ("anterior", "posterior"):
+            off = list(params.get(f"pulleys.{m}.outer_{end}_offset").value)
+            off[1], off[2] = candidate["outer_offset_sideways"], candidate["outer_offset_outward"]
+            ov[f"pulleys.{m}.outer_{end}_offset"] = off
+            k = params.get(f"pulleys.{m}.outer_{end}_stiffness").value
+            ov[f"pulleys.{m}.outer_{end}_stiffness"] = k * candidate["outer_stiffness_factor"]
+    return ov
+
+
+def evaluate_vertical(overrides: dict, params=None, settle: float = 0.3) -> dict:
+    """The vertical recti's tubes on the four_recti variant: sideslip in 30 deg abduction and
+    adduction (target |sideslip| <= 0.4 mm) and their suspension forces in those gazes and central
+    (1-20 g, the band of the LR/MR tuning); the APH slope over vertical fixations is reported beside
+    (validation: never ranked on)."""
+    from agents.qp import QPController
+    from oculomotor_env.analysis.physiology import vertical_fixation_targets
+    from oculomotor_env.analysis.reproduce import VERTICAL_SIDESLIP_MM, fixation_sweep, vertical_recti
+
+    plant = Plant(params, overrides=overrides, variant="four_recti")
+    ctrl = QPController(plant)
+    vr, shots = vertical_recti(plant, ctrl, settle)
+    S = np.array([s.suspension_force_g for s in shots.values()])
+    names = plant.suspension_names
+    failed = [f"{m} sideslip in {g}" for m, gz in vr.items() for g, d in gz.items() if abs(d["sideways_mm"]) > VERTICAL_SIDESLIP_MM]
+    for m in ("SR", "IR"):
+        idx = [i for i, n in enumerate(names) if n.startswith(m + "_")]
+        if S[:, idx].min() < 1.0 or S[:, idx].max() > 20.0:
+            failed.append(f"{m} suspension force outside 1-20 g")
+    slope = vertical_fixation_targets(fixation_sweep(plant, ctrl, list(np.arange(-30.0, 30.01, 10.0)), settle, vertical=True))
+    return {"sideslip_mm": {m: {g: d["sideways_mm"] for g, d in gz.items()} for m, gz in vr.items()},
+            "max_abs_sideslip_mm": float(max(abs(d["sideways_mm"]) for gz in vr.values() for d in gz.values())),
+            "suspension_max_g": {m: float(S[:, [i for i, n in enumerate(names) if n.startswith(m + "_")]].max()) for m in ("SR", "IR")},
+            "aph_slope_validation": slope, "failed": failed}
+
+
+def tune_vertical_recti(out_dir: str | Path, grid: dict | None = None, params=None, progress: bool = True) -> dict:
+    """Grid search over the SR and IR tubes' outer suspensions (:data:`GRID_VERTICAL`), ranked by
+    the failed checks, then the largest |sideslip|; writes ``tuning_vertical_recti.json``."""
+    grid = GRID_VERTICAL if grid is None else grid
+    base = params if params is not None else load_params()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    keys = list(grid)
+    combos = [dict(zip(keys, vals)) for vals in itertools.product(*(grid[k] for k in keys))]
+    bar = _Progress(len(combos), enabled=progress)
+    rows = []
+    for cand in combos:
+        ov = vertical_overrides_for(cand, base)
+        rows.append({"candidate": cand, "overrides": ov, **evaluate_vertical(ov, base)})
+        bar.update(1, f"{len(rows)}/{len(combos)}")
+    bar.close()
+    rows.sort(key=lambda r: (len(r["failed"]), r["max_abs_sideslip_mm"]))
+    result = {"grid": grid, "best": rows[0], "candidates": rows}
+    tmp = out / "tuning_vertical_recti.json.tmp"
+    tmp.write_text(json.dumps(result, indent=1))
+    tmp.replace(out / "tuning_vertical_recti.json")
+    return result
+
+
 def write_params(overrides: dict, src: str | Path, dst: str | Path, note: str | dict, status: str | None = None) -> Path:
     """Copy a parameter TOML, replacing the values (and sources, and statuses if given) of
     ``overrides`` in place; comments and layout are kept. ``note``: the new source, one for all

@@ -1,0 +1,206 @@
+"""The four-recti variant against the default plant, target by target: ``oculomotor variant --out DIR``.
+
+Both plants (``horizontal``: LR and MR bilaminar on moving pulleys, SR and IR on fixed ones; and
+``four_recti``: all four recti bilaminar) are measured with the same code and the same stated
+targets, and the report puts them side by side:
+
+* the vertical recti's pulley sideslip in 30 deg abduction and adduction
+  (:func:`oculomotor_env.analysis.reproduce.vertical_recti`; the default plant has no SR/IR tube);
+* the APH slope of every moving pulley (pulley AP travel against insertion AP travel over
+  settled +/-30 deg fixations under the constrained QP; Demer 2003), with a figure;
+* Listing's law in tertiary gaze under the two torsion-free controllers
+  (:mod:`oculomotor_env.analysis.listing`, read from its ``listing.json``);
+* direction-specific capacity (maximal pulses from matched 20 deg eccentricities) and every
+  physiology target (:func:`oculomotor_env.analysis.calibrate.check_plant`);
+* the reproduction's checks (:func:`oculomotor_env.analysis.reproduce.reproduce`).
+
+Nothing here fits anything; the targets and their sources live in ``physiology.TARGETS`` and the
+reproduction's checks.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from oculomotor_env.analysis.listing import CONTROLLERS, PLANTS
+
+POSITIONS_DEG = tuple(float(x) for x in np.arange(-30.0, 30.01, 5.0))
+#: The rows of the report: (label, physiology target or None, how to read it from the results).
+CAPACITY_TARGETS = ("pulse_peak_velocity_deg_s", "capacity_vertical_over_horizontal", "capacity_down_over_up",
+                    "capacity_oblique_over_cardinal", "cocontraction_ratio")
+APH_TARGETS = ("aph_slope_LR", "aph_slope_MR", "aph_slope_SR", "aph_slope_IR")
+#: Human Listing's plane thickness (SD, deg): an upper bound, from the packaged human data.
+LISTING_THICKNESS_DEG = float(json.loads((Path(__file__).resolve().parents[1] / "data" / "human_saccades.json")
+                                         .read_text())["listing_plane"]["value_deg"])
+
+
+def ap_sweeps(variant: str, positions=POSITIONS_DEG) -> dict:
+    """Pulley and insertion AP positions (mm) of every moving pulley over settled fixations under the
+    constrained QP: horizontal ones for LR and MR, vertical ones for SR and IR."""
+    from agents.qp import QPController
+    from oculomotor_env.analysis.reproduce import fixation_sweep
+    from oculomotor_env.plant import Plant
+
+    plant = Plant(variant=variant)
+    ctrl = QPController(plant)
+    out = {m: v for m, v in fixation_sweep(plant, ctrl, positions)["ap_mm"].items() if m in ("LR", "MR")}
+    if {"SR", "IR"} & set(plant.layered):
+        out.update({m: v for m, v in fixation_sweep(plant, ctrl, positions, vertical=True)["ap_mm"].items()
+                    if m in ("SR", "IR")})
+    return out
+
+
+def ap_figure(sweeps: dict, path: Path) -> str:
+    """Pulley AP against insertion AP travel (from central gaze), one panel per plant."""
+    from scipy import stats
+
+    from oculomotor_env.analysis.figures import pyplot, save_figure
+
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(sweeps), figsize=(5.2 * len(sweeps), 4.4), sharey=True, squeeze=False)
+    colors = {"LR": "tab:red", "MR": "tab:blue", "SR": "tab:green", "IR": "tab:purple"}
+    for ax, (variant, sw) in zip(axes[0], sweeps.items()):
+        lim = 0.0
+        for m, d in sw.items():
+            x, y = np.asarray(d["insertion"]), np.asarray(d["pulley"])
+            mid = len(x) // 2  # central gaze
+            x, y = x - x[mid], y - y[mid]
+            slope = stats.linregress(x, y).slope
+            ax.plot(x, y, "o-", color=colors[m], ms=4, label=f"{m}: slope {slope:.2f}")
+            lim = max(lim, float(np.abs(x).max()), float(np.abs(y).max()))
+        ax.plot([-lim, lim], [-lim, lim], "k:", lw=1, label="slope 1 (coordinated control)")
+        ax.set(title=f"{variant}", xlabel="insertion AP travel (mm, + anterior)", aspect="equal")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0][0].set_ylabel("pulley AP travel (mm, + anterior)")
+    fig.suptitle("Pulley against insertion, settled +/-30 deg fixations, constrained QP (LR, MR: horizontal; SR, IR: vertical)")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def _fmt(v, digits: int = 4) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "pass" if v else "fail"
+    return f"{v:.{digits}g}"
+
+
+def _cell(row: dict | None) -> str:
+    if row is None:
+        return "n/a"
+    return f"{_fmt(row['value'])} ({'pass' if row['pass'] else '**fail**'})"
+
+
+def _md(text: str) -> str:
+    return str(text).replace("|", "\\|")
+
+
+def _bound(t) -> str:
+    return t.describe().removesuffix(" -")
+
+
+def target_table(physiology: dict, reproduction: dict, listing: dict | None) -> list[str]:
+    """Markdown rows: every stated target of the variant, both plants side by side."""
+    from oculomotor_env.analysis.physiology import TARGETS
+
+    L = ["| target | bound | source | horizontal (default) | four_recti |", "|---|---|---|---|---|"]
+    rows = {v: {c["name"]: c for c in physiology[v]["checks"]} for v in physiology}
+    for v, res in reproduction.items():
+        for c in res["checks"]:
+            if c["name"].startswith("Vertical recti"):
+                rows[v][c["name"]] = {**c, "value": c["value"]}
+    sideslip = list(dict.fromkeys(n for v in rows for n in rows[v] if n.startswith("Vertical recti")))
+    for n in sideslip:
+        c = next(rows[v][n] for v in rows if n in rows[v])
+        L.append(f"| {n[len('Vertical recti: '):]} (mm, + nasal) | {_md(c['target'])} | {c['source'].split(';')[0]} | "
+                 + " | ".join(_cell(rows[v].get(n)) for v in PLANTS) + " |")
+    for n in APH_TARGETS + CAPACITY_TARGETS:
+        t = TARGETS[n]
+        L.append(f"| {t.description} | {_bound(t)} | {t.source.split(' (')[0]} | "
+                 + " | ".join(_cell(rows[v].get(n)) for v in PLANTS) + " |")
+    if listing:
+        for c in CONTROLLERS:
+            vals = [listing[v]["summary"][c]["torsion_sd_deg"] if v in listing else None for v in PLANTS]
+            if c == "qp_listing":  # commands Listing's torsion: the reference, not a test of the plant
+                cells, bound = [_fmt(x) for x in vals], "(commanded: the reference)"
+            else:
+                cells = ["-" if x is None else _cell({"value": x, "pass": x < LISTING_THICKNESS_DEG}) for x in vals]
+                bound = f"< {LISTING_THICKNESS_DEG:g} deg"
+            L.append(f"| tertiary gaze, torsion SD from Listing's plane, {c.replace('_', ' ')} (deg) | {bound} | "
+                     "Listing's plane thickness in humans (human_saccades.json) | " + " | ".join(cells) + " |")
+    for v, res in reproduction.items():
+        rows[v]["_repro"] = sum(1 for c in res["checks"] if c["pass"]), len(res["checks"])
+    L.append("| the paper's reproduction checks that pass | - | `oculomotor reproduce` | "
+             + " | ".join(f"{rows[v]['_repro'][0]} of {rows[v]['_repro'][1]}" if v in reproduction else "-" for v in PLANTS) + " |")
+    L.append("| physiology targets that pass | - | `oculomotor physiology` | "
+             + " | ".join(f"{sum(c['pass'] for c in physiology[v]['checks'])} of {len(physiology[v]['checks'])}"
+                          for v in PLANTS) + " |")
+    return L
+
+
+def run(out: str | Path, listing_dir: str | Path | None = None, n_random: int = 1000, quick: bool = False,
+        progress: bool = True) -> dict:
+    """Measure both plants; write ``physiology_<plant>.json``, ``reproduction_<plant>/``, ``ap.json``,
+    ``pulley_ap.png`` and ``report.md`` to ``out``. ``listing_dir``: a folder with ``listing.json``
+    (``oculomotor listing``) to take the tertiary-gaze torsion from (it is not rerun here)."""
+    from oculomotor_env.analysis.calibrate import check_plant
+    from oculomotor_env.analysis.physiology import torque_capacity_gmm
+    from oculomotor_env.analysis.reproduce import reproduce
+    from oculomotor_env.plant import Plant
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    physiology, reproduction, sweeps, torque = {}, {}, {}, {}
+    for v in PLANTS:
+        physiology[v] = check_plant(None, n_random=n_random, quick=quick, progress=progress, variant=v)
+        (out / f"physiology_{v}.json").write_text(json.dumps(physiology[v], indent=1, default=float))
+        reproduction[v] = reproduce(out / f"reproduction_{v}", positions=[-30.0, 0.0, 30.0] if quick else None,
+                                    progress=progress, variant=v)
+        sweeps[v] = ap_sweeps(v, (-30.0, 0.0, 30.0) if quick else POSITIONS_DEG)
+        torque[v] = torque_capacity_gmm(Plant(variant=v))
+    (out / "ap.json").write_text(json.dumps(sweeps, indent=1))
+    fig = ap_figure(sweeps, out / "pulley_ap.png")
+    listing = None
+    if listing_dir is not None:
+        path = Path(listing_dir) / "listing.json"
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: no listing results there (run `oculomotor listing --out {listing_dir}`)")
+        listing = json.loads(path.read_text())
+    L = ["# The four-recti variant against the default plant", "",
+         f"Generated by `oculomotor variant --out {out}`" + (f" --listing {listing_dir}" if listing_dir else "")
+         + f" ({time.time() - t0:.0f} s{', quick' if quick else ''}). The same code and the same stated targets on both "
+         "plants; n/a where the default plant has no such pulley. Method: `oculomotor_env/analysis/variant.py`.", ""]
+    L += target_table(physiology, reproduction, listing)
+    vr = reproduction["four_recti"].get("vertical_recti", {})
+    if vr:
+        L += ["", "The vertical recti's tubes in horizontal duction (mm, 30 deg against central gaze; sideslip + nasal, "
+              "axial + anterior, outward + away from the visual axis; the cosine between the displacement and the "
+              "orbital layer's line of pull, tube to origin):", "",
+              "| muscle | gaze | sideslip | axial | outward | cosine with the OL's pull | OL innervation (central) |",
+              "|---|---|---|---|---|---|---|"]
+        for m, gazes in vr.items():
+            for gaze, d in gazes.items():
+                L.append(f"| {m} | {gaze} | {d['sideways_mm']:+.2f} | {d['axial_mm']:+.2f} | {d['outward_mm']:+.2f} | "
+                         f"{d['along_ol']:+.2f} | {d['ol_innervation']:.3f} ({d['ol_innervation_central']:.3f}) |")
+    off = {v: physiology[v]["off_direction_pulses"] for v in PLANTS}
+    L += ["", "Maximal pulses from 20 deg in the OFF direction (peak 3-D eye speed, deg/s), and beside them the "
+          "agonists' maximal isometric torque on the globe at the primary position (gf mm; each strand's maximal force "
+          "times its moment arm along the direction; an orbital layer pulls its pulley, not the globe):", "",
+          "| plant | quantity | " + " | ".join(off[PLANTS[0]]) + " |", "|---|---|" + "---|" * len(off[PLANTS[0]])]
+    for v in PLANTS:
+        L.append(f"| {v} | peak speed (deg/s) | " + " | ".join(f"{r['peak_deg_s']:.0f}" for r in off[v].values()) + " |")
+        L.append(f"| {v} | agonist torque (gf mm) | " + " | ".join(f"{torque[v][k]:.0f}" for k in off[v]) + " |")
+    L += ["", f"![pulley against insertion]({fig})", "",
+          f"![SR and IR paths](reproduction_four_recti/figure1_vertical_recti_paths.png)", ""]
+    if listing_dir is not None:
+        L += [f"Torsion maps: the Listing report (`{listing_dir}/report.md`).", ""]
+    (out / "report.md").write_text("\n".join(L))
+    (out / "torque_capacity.json").write_text(json.dumps(torque, indent=1))
+    return {"physiology": physiology, "reproduction": reproduction, "sweeps": sweeps, "torque_capacity_gmm": torque,
+            "report": out / "report.md"}
