@@ -269,3 +269,25 @@ def test_torque_capacity_is_force_times_moment_arm(variant):
     assert t["abduction"] == pytest.approx(f[i("LR_GL")] * -arms[i("LR_GL"), 2])
     assert t["elevation"] == pytest.approx(f[i("SR_GL")] * -arms[i("SR_GL"), 1] + f[i("IO")] * -arms[i("IO"), 1])
     assert f[i("LR_GL")] == pytest.approx(0.55 * 150.0)  # UPAT 150 gf, 45% on the orbital layer
+
+
+def test_episode_metrics_report_every_bilaminar_rectus_of_the_variant():
+    """On the variant, OL - GL is measured for SR and IR beside LR and MR, from the strands' own order."""
+    from oculomotor_env.analysis.evaluate import episode_metrics, fixation_curve
+
+    strands = M.strand_names(VARIANTS["four_recti"])
+    n = 30
+    inn = np.zeros((n, len(strands)))
+    for k, (mu, d) in enumerate((("LR", 0.1), ("MR", -0.2), ("SR", 0.3), ("IR", -0.4))):
+        inn[:, strands.index(f"{mu}_OL")] = 0.5 + d
+        inn[:, strands.index(f"{mu}_GL")] = 0.5
+    traj = {"seed": 0, "time_ms": np.arange(n) * 10.0, "speed_deg_s": np.zeros(n), "innervation": inn,
+            "error_deg": np.full(n, 0.1), "torsion_deg": np.zeros(n), "gaze_deg": np.zeros((n, 2)),
+            "start_deg": np.zeros(2), "target_deg": np.zeros(2), "amplitude_deg": 0.0, "success": True,
+            "diverged": False, "strands": strands, "layered": VARIANTS["four_recti"]}
+    row, fix = episode_metrics(traj, "fixation")
+    assert {m: round(v["fixation"], 6) for m, v in row["ol_minus_gl"].items()} == {"LR": 0.1, "MR": -0.2, "SR": 0.3, "IR": -0.4}
+    curve = fixation_curve(np.zeros(int(fix.sum())), inn[fix], np.zeros((int(fix.sum()), 4)), strands=strands,
+                           layered=VARIANTS["four_recti"])
+    mid = next(b for b in curve if b["center_deg"] == 0.0)
+    assert mid["ol_minus_gl"]["IR"] == pytest.approx(-0.4) and mid["innervation"]["SO"] == 0.0
