@@ -228,3 +228,16 @@ def test_store_strips_the_optimiser_and_commits_only_its_trials(tmp_path):
     files = git("show", "--name-only", "--format=", "HEAD").stdout.split()
     assert files == ["store/a_seed0/measures.json"]
     assert "other.txt" in git("diff", "--cached", "--name-only").stdout  # left staged, not committed
+
+
+def test_field_of_action_means_split_the_gaze_bins_by_side():
+    """LR's field of action is abduction (+), MR's adduction (-); bins within 10 deg of primary count for neither."""
+    from oculomotor_env.analysis.study_cells import field_means
+
+    by_gaze = {"-20": {"LR": 0.4, "MR": -0.3}, "-10": {"LR": 0.2, "MR": -0.1}, "0": {"LR": 9.0, "MR": 9.0},
+               "5": {"LR": 9.0, "MR": 9.0}, "15": {"LR": -0.2, "MR": 0.5}, "25": {"LR": None, "MR": 0.7}}
+    f = field_means(by_gaze)
+    assert f["omg_LR_on"] == pytest.approx(-0.2) and f["omg_LR_off"] == pytest.approx(0.3)
+    assert f["omg_MR_on"] == pytest.approx(-0.2) and f["omg_MR_off"] == pytest.approx(0.6)
+    assert f["omg_LR_on_minus_off"] == pytest.approx(-0.5) and f["omg_MR_on_minus_off"] == pytest.approx(-0.8)
+    assert field_means({})["omg_LR_on"] is None and field_means(None)["omg_MR_on_minus_off"] is None

@@ -46,7 +46,8 @@ HUMAN_FILE = Path(__file__).resolve().parents[1] / "data" / "human_saccades.json
 CONCLUSION_FILE = "conclusion.md"  # hand-written, in the output folder; the report shows it at the top
 DEFAULT_STUDY = {"success_min": 0.9, "alpha": 0.05, "power": 0.8, "contrasts": []}
 OMG_KEYS = [f"omg_{mu}_{ph}" for mu in MUSCLES for ph in STUDY_PHASES]
-CELL_KEYS = OMG_KEYS + [
+FIELD_KEYS = [f"omg_{mu}_{k}" for mu in MUSCLES for k in ("on", "off", "on_minus_off")]
+CELL_KEYS = OMG_KEYS + FIELD_KEYS + [
     "antagonist_peak", "antagonist_silenced", "antagonist_main_mean", "antagonist_pre_mean", "aph_slope_LR",
     "aph_slope_MR", "tertiary_torsion_deg", "torsion_sd_deg", "effort", "endpoint_error_deg", "success_rate",
     "peak_velocity_at_20deg", "duration_at_20deg", "main_sequence_slope", "skewness"]
@@ -64,6 +65,8 @@ LABELS = {
 for _mu in MUSCLES:
     for _ph in STUDY_PHASES:
         LABELS[f"omg_{_mu}_{_ph}"] = f"OL − GL {_mu}, {PHASE_NAMES[_ph]}"
+    LABELS.update({f"omg_{_mu}_on": f"OL − GL {_mu}, field of action", f"omg_{_mu}_off": f"OL − GL {_mu}, OFF side",
+                   f"omg_{_mu}_on_minus_off": f"OL − GL {_mu}, field of action − OFF side"})
 FIGURES = ("ol_minus_gl_by_phase.png", "ol_minus_gl_vs_gaze.png", "main_sequence.png", "listing.png",
            "antagonist.png", "aph_slope.png", "learning_curves.png")
 
@@ -94,10 +97,38 @@ def fit_at(x, y, at: float) -> float | None:
     return float(slope * at + icpt)
 
 
+#: The field of action by gaze (deg, + abduction): LR's is abduction, MR's adduction; the OFF side is
+#: the other. Bins at least FIELD_MIN_DEG into a side count.
+FIELD_SIGN = {"LR": 1.0, "MR": -1.0}
+FIELD_MIN_DEG = 10.0
+
+
+def field_means(by_gaze: dict) -> dict:
+    """From a trial's OL − GL per 5 deg gaze bin (``omg_by_gaze``): the unweighted mean over the bins
+    at least :data:`FIELD_MIN_DEG` into each rectus's field of action (``omg_<mu>_on``) and into its
+    OFF side (``omg_<mu>_off``), and their difference (``omg_<mu>_on_minus_off``)."""
+    out = {}
+    for mu, sign in FIELD_SIGN.items():
+        on, off = [], []
+        for g, vals in (by_gaze or {}).items():
+            v = (vals or {}).get(mu)
+            if v is None or not math.isfinite(v):
+                continue
+            x = sign * float(g)
+            (on if x >= FIELD_MIN_DEG else off if x <= -FIELD_MIN_DEG else []).append(v)
+        a = float(np.mean(on)) if on else None
+        b = float(np.mean(off)) if off else None
+        out[f"omg_{mu}_on"], out[f"omg_{mu}_off"] = a, b
+        out[f"omg_{mu}_on_minus_off"] = a - b if a is not None and b is not None else None
+    return out
+
+
 def derived(measures: dict) -> dict:
-    """Measures computed from the stored ones (no re-evaluation): the duration at 20 deg."""
+    """Measures computed from the stored ones (no re-evaluation): the duration at 20 deg, and OL − GL
+    in each rectus's field of action and OFF side (:func:`field_means`)."""
     sacc = measures.get("saccades") or []
-    return {"duration_at_20deg": fit_at([s["amplitude_deg"] for s in sacc], [s["duration_ms"] for s in sacc], 20.0)}
+    return {"duration_at_20deg": fit_at([s["amplitude_deg"] for s in sacc], [s["duration_ms"] for s in sacc], 20.0),
+            **field_means(measures.get("omg_by_gaze"))}
 
 
 def load_trials(spec: dict, episodes: int, seed: int, refresh: bool = False, progress: bool = True) -> list[dict]:
@@ -165,7 +196,7 @@ def analyse(spec: dict, trials: list[dict], plan: dict) -> dict:
              "seeds": [t["seed"] for t in ok], "task": ts[0]["task"], "env_kwargs": ts[0]["env_kwargs"],
              "budget": ts[0]["budget"], "values": {k: [m.get(k) for m in ms] for k in CELL_KEYS},
              "est": {k: t_interval([m.get(k) for m in ms]) for k in CELL_KEYS}, "tests": {}, "by_gaze": {}}
-        for k in OMG_KEYS:
+        for k in OMG_KEYS + FIELD_KEYS:
             test = one_sample_two_sided(c["values"][k])
             n = len(_finite(c["values"][k]))
             d = minimal_detectable_effect(n, None, plan["alpha"], plan["power"]) if n >= 2 else None
@@ -214,7 +245,7 @@ def qp_rows(spec: dict, episodes: int, seed: int, previous: dict | None = None, 
             old = ((previous or {}).get(name) or {}).get(label)
             if (old and old.get("env_kwargs") == cell["env_kwargs"] and old.get("episodes") == episodes
                     and old.get("seed") == seed and old.get("measures_version") == MEASURES_VERSION):
-                out[name][label] = old
+                out[name][label] = {**old, **derived(old)}  # derived measures may be newer than the cache
                 continue
             if progress:
                 print(f"{label} on {name}", file=sys.stderr)
@@ -353,6 +384,25 @@ def report(spec: dict, trials: list[dict], res: dict, plan: dict, qp: dict, epis
         for g, b in sorted(c["by_gaze"].items(), key=lambda kv: float(kv[0])):
             L.append(f"| {g} | {_ci(b['LR'])} | {_ci(b['MR'])} |")
         L += [""]
+    L += ["### Field of action against the OFF side (exploratory)", "",
+          "Not in the analysis plan: added after the by-gaze tables above showed the sign of OL − GL turning with "
+          "gaze. Per seed, the unweighted mean of OL − GL over the 5 deg fixation bins at least "
+          f"{FIELD_MIN_DEG:g} deg into the rectus's field of action (LR: abduction; MR: adduction), over those at "
+          f"least {FIELD_MIN_DEG:g} deg into its OFF side, and the difference; then across seeds, each tested "
+          "against 0 (two-sided one-sample t, no correction for the added tests). The paper's controller holds "
+          f"OL − GL at +{PAPER_D:g} on both sides (the QP column).", "",
+          "| cell | pair | field of action | p | OFF side | p | field − OFF | p | QP field / OFF |",
+          "|---|---|---|---|---|---|---|---|---|"]
+    for name, c in cells.items():
+        q = (qp.get(name) or {}).get("qp") or {}
+        for mu in FIELD_SIGN:
+            cols = []
+            for k in ("on", "off", "on_minus_off"):
+                key = f"omg_{mu}_{k}"
+                cols += [_ci(c["est"][key]), _p(c["tests"][key]["p"])]
+            L.append(f"| {name} | {mu} | " + " | ".join(cols) + f" | {_n(q.get(f'omg_{mu}_on'), '{:+.3f}')} / "
+                     f"{_n(q.get(f'omg_{mu}_off'), '{:+.3f}')} |")
+    L += [""]
     # contrasts
     L += ["## Contrasts", "",
           "Welch's two-sided t-test between two cells' counted seeds; diff = mean(a) − mean(b); g: Hedges' g. When "
