@@ -390,18 +390,21 @@ def report(spec: dict, trials: list[dict], res: dict, plan: dict, qp: dict, epis
           f"{FIELD_MIN_DEG:g} deg into the rectus's field of action (LR: abduction; MR: adduction), over those at "
           f"least {FIELD_MIN_DEG:g} deg into its OFF side, and the difference; then across seeds, each tested "
           "against 0 (two-sided one-sample t, no correction for the added tests). The paper's controller holds "
-          f"OL − GL at +{PAPER_D:g} on both sides (the QP column).", "",
-          "| cell | pair | field of action | p | OFF side | p | field − OFF | p | QP field / OFF |",
-          "|---|---|---|---|---|---|---|---|---|"]
+          f"OL − GL at +{PAPER_D:g} on both sides (the QP column); the QP without that constraint minimises "
+          "effort alone.", "",
+          "| cell | pair | field of action | p | OFF side | p | field − OFF | p | QP field / OFF | QP unconstrained field / OFF |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
     for name, c in cells.items():
         q = (qp.get(name) or {}).get("qp") or {}
+        qu = (qp.get(name) or {}).get("qp-unconstrained") or {}
         for mu in FIELD_SIGN:
             cols = []
             for k in ("on", "off", "on_minus_off"):
                 key = f"omg_{mu}_{k}"
                 cols += [_ci(c["est"][key]), _p(c["tests"][key]["p"])]
             L.append(f"| {name} | {mu} | " + " | ".join(cols) + f" | {_n(q.get(f'omg_{mu}_on'), '{:+.3f}')} / "
-                     f"{_n(q.get(f'omg_{mu}_off'), '{:+.3f}')} |")
+                     f"{_n(q.get(f'omg_{mu}_off'), '{:+.3f}')} | {_n(qu.get(f'omg_{mu}_on'), '{:+.3f}')} / "
+                     f"{_n(qu.get(f'omg_{mu}_off'), '{:+.3f}')} |")
     L += [""]
     # contrasts
     L += ["## Contrasts", "",
