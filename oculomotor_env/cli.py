@@ -374,7 +374,15 @@ def cmd_variant(args) -> int:
     if args.random < 0:
         print(f"error: --random {args.random} must be >= 0", file=sys.stderr)
         return 2
-    r = run(args.out, listing_dir=args.listing, n_random=args.random, quick=args.quick, progress=not args.quiet)
+    if args.agent is not None and not Path(args.agent).exists():
+        print(f"error: --agent {args.agent}: no such agent folder", file=sys.stderr)
+        return 2
+    try:
+        r = run(args.out, listing_dir=args.listing, n_random=args.random, quick=args.quick, progress=not args.quiet,
+                agent=args.agent, reuse=args.reuse)
+    except FileNotFoundError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     for v, res in r["physiology"].items():
         print(f"{v:10s} physiology {sum(c['pass'] for c in res['checks'])} of {len(res['checks'])} targets pass; "
               f"reproduction {sum(c['pass'] for c in r['reproduction'][v]['checks'])} of "
@@ -391,6 +399,10 @@ def variant_arguments(p: argparse.ArgumentParser) -> None:
                    help="folder with the Listing results (listing.json from `oculomotor listing`) to include")
     p.add_argument("--random", type=int, default=1000,
                    help="random bang-bang sequences for the catapult ratio (default 1000)")
+    p.add_argument("--agent", default=None, metavar="PATH",
+                   help="a trained agent on the variant to evaluate beside the QP (its layers, its torsion)")
+    p.add_argument("--reuse", action="store_true",
+                   help="take the plant measurements from an earlier run in --out (only the agent is measured)")
     p.add_argument("--quick", action="store_true", help="8 sequences and 3-position sweeps (for tests)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 

@@ -118,7 +118,8 @@ def test_rl_zoo_train_path(tmp_path):
     assert list(tmp_path.glob("ppo/Oculomotor-Fixation-v0_*/Oculomotor-Fixation-v0.zip"))
 
 
-SHIPPED = ["fixation", "saccade", "fixation_sac", "saccade_sac"]  # PPO (the task's name) and SAC agents
+# PPO (the task's name) and SAC agents; saccade_four_recti: PPO on the four_recti variant (10 innervations, 2-D)
+SHIPPED = ["fixation", "saccade", "fixation_sac", "saccade_sac", "saccade_four_recti"]
 
 
 @pytest.mark.parametrize("task", SHIPPED)
@@ -142,7 +143,7 @@ def test_pretrained_agents_load_and_beat_random(task):
         return float(np.mean(errs))
 
     learned = mean_error(lambda o: policy.predict(o, deterministic=True)[0])
-    random = mean_error(lambda o: rng.uniform(-1, 1, 8).astype(np.float32))
+    random = mean_error(lambda o: rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
     assert learned < random
 
 

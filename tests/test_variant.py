@@ -254,6 +254,18 @@ def test_variant_command_reports_both_plants_side_by_side(tmp_path):
     assert "commutative 2d" in text and (out / "pulley_ap.png").exists()
     for v in ("horizontal", "four_recti"):
         assert (out / f"physiology_{v}.json").exists() and (out / f"reproduction_{v}" / "results.json").exists()
+    # the learned controller beside the QP, on the plant measurements already there
+    agent = Path(__file__).resolve().parents[1] / "agents" / "pretrained" / "saccade_four_recti"
+    assert main(["variant", "--quick", "--quiet", "--out", str(out), "--reuse", "--agent", str(agent)]) == 0
+    text = (out / "report.md").read_text()
+    assert "## A learned controller on the variant" in text and "| omg_SR_fixation |" in text
+
+
+def test_variant_reuse_names_what_is_missing(tmp_path, capsys):
+    from oculomotor_env.cli import main
+
+    assert main(["variant", "--quiet", "--out", str(tmp_path), "--reuse"]) == 2
+    assert "physiology_horizontal.json" in capsys.readouterr().err
 
 
 def test_torque_capacity_is_force_times_moment_arm(variant):

@@ -143,11 +143,49 @@ def target_table(physiology: dict, reproduction: dict, listing: dict | None) -> 
     return L
 
 
+#: The learned controller's evaluation: the OL/GL study's (training/sweeps/ol_gl_v2.yaml evaluation).
+AGENT_EPISODES, AGENT_SEED = 50, 100000
+AGENT_KEYS = ("success_rate", "endpoint_error_deg", "effort", "omg_LR_fixation", "omg_MR_fixation", "omg_SR_fixation",
+              "omg_IR_fixation", "omg_LR_on", "omg_LR_off", "omg_MR_on", "omg_MR_off", "antagonist_silenced",
+              "aph_slope_LR", "aph_slope_MR", "aph_slope_SR", "aph_slope_IR", "torsion_sd_deg", "tertiary_torsion_deg")
+
+
+def learned_controller(agent: str, episodes: int = AGENT_EPISODES, seed: int = AGENT_SEED) -> dict:
+    """A trained agent on its own env beside the QP on that env (in Listing mode and with torsion left
+    free), with the OL/GL study's measures (:func:`oculomotor_env.analysis.study_inputs.evaluate_trial`)."""
+    from agents import load_policy
+    from oculomotor_env.analysis.study_cells import derived
+    from oculomotor_env.analysis.study_inputs import evaluate_trial
+
+    pol = load_policy(agent)
+    kwargs = dict(pol.env_kwargs)
+    task = "saccade" if "Saccade" in pol.env_id else "fixation"
+    out = {"agent": str(agent), "env_kwargs": kwargs, "episodes": episodes, "seed": seed, "policies": {}}
+    for label, policy, ckw in (("agent", str(agent), None), ("qp", "qp", None), ("qp torsion free", "qp", {"torsion": "free"})):
+        m = evaluate_trial(policy, episodes, seed, task=None if policy != "qp" else task,
+                           env_kwargs=None if policy != "qp" else kwargs, controller_kwargs=ckw)
+        m.update(derived(m))
+        out["policies"][label] = {k: m.get(k) for k in AGENT_KEYS}
+    return out
+
+
+def agent_lines(lc: dict, reference: dict | None = None) -> list[str]:
+    """The learned controller's table; ``reference``: {label: measures} on the default plant beside it."""
+    cols = {**lc["policies"], **(reference or {})}
+    L = ["| measure | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for k in AGENT_KEYS:
+        L.append(f"| {k} | " + " | ".join(_fmt((v or {}).get(k)) for v in cols.values()) + " |")
+    return L
+
+
 def run(out: str | Path, listing_dir: str | Path | None = None, n_random: int = 1000, quick: bool = False,
-        progress: bool = True) -> dict:
+        progress: bool = True, agent: str | None = None, reuse: bool = False) -> dict:
     """Measure both plants; write ``physiology_<plant>.json``, ``reproduction_<plant>/``, ``ap.json``,
-    ``pulley_ap.png`` and ``report.md`` to ``out``. ``listing_dir``: a folder with ``listing.json``
-    (``oculomotor listing``) to take the tertiary-gaze torsion from (it is not rerun here)."""
+    ``torque_capacity.json``, ``pulley_ap.png`` and ``report.md`` to ``out``. ``listing_dir``: a folder with
+    ``listing.json`` (``oculomotor listing``) to take the tertiary-gaze torsion from (it is not rerun
+    here). ``agent``: a trained agent on the variant to evaluate beside the QP (``learned_controller.json``;
+    an earlier one in ``out`` is kept and reported when no agent is given). ``reuse``: take the plant
+    measurements from the files an earlier run left in ``out`` (only the agent is measured)."""
     from oculomotor_env.analysis.calibrate import check_plant
     from oculomotor_env.analysis.physiology import torque_capacity_gmm
     from oculomotor_env.analysis.reproduce import reproduce
@@ -157,15 +195,33 @@ def run(out: str | Path, listing_dir: str | Path | None = None, n_random: int = 
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     physiology, reproduction, sweeps, torque = {}, {}, {}, {}
-    for v in PLANTS:
-        physiology[v] = check_plant(None, n_random=n_random, quick=quick, progress=progress, variant=v)
-        (out / f"physiology_{v}.json").write_text(json.dumps(physiology[v], indent=1, default=float))
-        reproduction[v] = reproduce(out / f"reproduction_{v}", positions=[-30.0, 0.0, 30.0] if quick else None,
-                                    progress=progress, variant=v)
-        sweeps[v] = ap_sweeps(v, (-30.0, 0.0, 30.0) if quick else POSITIONS_DEG)
-        torque[v] = torque_capacity_gmm(Plant(variant=v))
-    (out / "ap.json").write_text(json.dumps(sweeps, indent=1))
+    if reuse:
+        need = [out / f"physiology_{v}.json" for v in PLANTS] + [out / f"reproduction_{v}" / "results.json" for v in PLANTS] \
+            + [out / "ap.json", out / "torque_capacity.json"]
+        missing = [str(p) for p in need if not p.exists()]
+        if missing:
+            raise FileNotFoundError(f"reuse: {', '.join(missing)} missing (run `oculomotor variant --out {out}` first)")
+        for v in PLANTS:
+            physiology[v] = json.loads((out / f"physiology_{v}.json").read_text())
+            reproduction[v] = json.loads((out / f"reproduction_{v}" / "results.json").read_text())
+        sweeps, torque = json.loads((out / "ap.json").read_text()), json.loads((out / "torque_capacity.json").read_text())
+    else:
+        for v in PLANTS:
+            physiology[v] = check_plant(None, n_random=n_random, quick=quick, progress=progress, variant=v)
+            (out / f"physiology_{v}.json").write_text(json.dumps(physiology[v], indent=1, default=float))
+            reproduction[v] = reproduce(out / f"reproduction_{v}", positions=[-30.0, 0.0, 30.0] if quick else None,
+                                        progress=progress, variant=v)
+            sweeps[v] = ap_sweeps(v, (-30.0, 0.0, 30.0) if quick else POSITIONS_DEG)
+            torque[v] = torque_capacity_gmm(Plant(variant=v))
+        (out / "ap.json").write_text(json.dumps(sweeps, indent=1))
+        (out / "torque_capacity.json").write_text(json.dumps(torque, indent=1))
     fig = ap_figure(sweeps, out / "pulley_ap.png")
+    lc = None
+    if agent is not None:
+        lc = learned_controller(agent, AGENT_EPISODES if not quick else 2)
+        (out / "learned_controller.json").write_text(json.dumps(lc, indent=1, default=float))
+    elif (out / "learned_controller.json").exists():
+        lc = json.loads((out / "learned_controller.json").read_text())
     listing = None
     if listing_dir is not None:
         path = Path(listing_dir) / "listing.json"
@@ -174,7 +230,9 @@ def run(out: str | Path, listing_dir: str | Path | None = None, n_random: int = 
         listing = json.loads(path.read_text())
     L = ["# The four-recti variant against the default plant", "",
          f"Generated by `oculomotor variant --out {out}`" + (f" --listing {listing_dir}" if listing_dir else "")
-         + f" ({time.time() - t0:.0f} s{', quick' if quick else ''}). The same code and the same stated targets on both "
+         + (f" --agent {agent}" if agent else "") + (" --reuse" if reuse else "")
+         + f" ({time.time() - t0:.0f} s{', quick' if quick else ''}"
+         + ("; the plant measurements from the earlier run in this folder" if reuse else "") + "). The same code and the same stated targets on both "
          "plants; n/a where the default plant has no such pulley. Method: `oculomotor_env/analysis/variant.py`.", ""]
     L += target_table(physiology, reproduction, listing)
     vr = reproduction["four_recti"].get("vertical_recti", {})
@@ -200,7 +258,15 @@ def run(out: str | Path, listing_dir: str | Path | None = None, n_random: int = 
           f"![SR and IR paths](reproduction_four_recti/figure1_vertical_recti_paths.png)", ""]
     if listing_dir is not None:
         L += [f"Torsion maps: the Listing report (`{listing_dir}/report.md`).", ""]
+    if lc is not None:
+        L += ["## A learned controller on the variant", "",
+              f"`{lc['agent']}` on its own env ({json.dumps(lc['env_kwargs'])}) beside the QP on that env, in Listing "
+              f"mode and with torsion left free; {lc['episodes']} episodes from reset seed {lc['seed']}, the OL/GL "
+              "study's measures (`oculomotor_env/analysis/study_inputs.py`): OL − GL per bilaminar rectus in fixation, "
+              "and for LR and MR in their field of action (on) and OFF side (off); the torsion SD over the held "
+              "fixations and the mean |torsion| in tertiary gaze (deg).", ""]
+        L += agent_lines(lc) + [""]
     (out / "report.md").write_text("\n".join(L))
-    (out / "torque_capacity.json").write_text(json.dumps(torque, indent=1))
     return {"physiology": physiology, "reproduction": reproduction, "sweeps": sweeps, "torque_capacity_gmm": torque,
+            "learned_controller": lc,
             "report": out / "report.md"}
