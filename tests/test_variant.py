@@ -251,7 +251,7 @@ def test_variant_command_reports_both_plants_side_by_side(tmp_path):
     text = (out / "report.md").read_text()
     rows = [r for r in text.splitlines() if r.startswith("| SR pulley sideslip in 30 deg adduction")]
     assert len(rows) == 1 and rows[0].split(" | ")[3] == "n/a"  # the default plant has no SR tube
-    assert "commutative 2d" in text and (out / "pulley_ap.png").exists()
+    assert "commutative 2d" in text and (out / "pulley_ap.png").exists() and (out / "tertiary_paths.png").exists()
     for v in ("horizontal", "four_recti"):
         assert (out / f"physiology_{v}.json").exists() and (out / f"reproduction_{v}" / "results.json").exists()
     # the learned controller beside the QP, on the plant measurements already there
