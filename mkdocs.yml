@@ -42,6 +42,7 @@ plugins:
 exclude_docs: |
   *.db
   ol_gl_study_v2/trials/
+  ol_gl_study_v2/conclusion.md
 nav:
   - Home: index.md
   - Getting started: getting-started.md
