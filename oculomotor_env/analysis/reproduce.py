@@ -404,27 +404,9 @@ def _plots(results: dict, shots: dict, out: Path) -> list[str]:
 
     files = []
     # Figure 1: sagittal paths
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
-    colors = {"supraduction": "tab:blue", "central": "k", "infraduction": "tab:red"}
-    for ax, m in zip(axes, ("LR", "MR")):
-        ax.add_patch(plt.Circle((0, 0), 12.0, fill=False, color="0.6"))
-        for name, shot in shots.items():
-            for layer, style in (("GL", "-"), ("OL", "--")):
-                p = shot.paths_mm[f"{m}_{layer}"]
-                ax.plot(p[:, 0], p[:, 2], style, color=colors[name], lw=1.6 if layer == "GL" else 1.2,
-                        label=f"{name} {layer}" if m == "LR" else None)
-            tube = shot.paths_mm[f"{m}_tube"]
-            ax.plot(tube[:, 0], tube[:, 2], "-", color=colors[name], lw=7, alpha=0.3, solid_capstyle="butt")
-        ax.set_title(f"{m}: GL (solid), OL (dashed), pulley tube (band)")
-        ax.set_xlabel("anterior (mm)")
-        ax.set_aspect("equal")
-        ax.set_xlim(-36, 14)
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("superior (mm)")
-    axes[0].legend(fontsize=7, ncol=3, loc="lower left")
-    fig.suptitle("Figure 1: LR and MR paths in 30 deg supraduction, central gaze and 30 deg infraduction (sagittal view)")
-    fig.tight_layout()
-    files.append(_save(fig, out / "figure1_paths.png"))
+    files.append(_paths_figure(shots, ("LR", "MR"), {"supraduction": "tab:blue", "central": "k", "infraduction": "tab:red"},
+                               2, "superior (mm)", "Figure 1: LR and MR paths in 30 deg supraduction, central gaze and 30 "
+                               "deg infraduction (sagittal view)", out / "figure1_paths.png"))
 
     fx = results["fixation"]
     pos = np.asarray(fx["positions_deg"])
@@ -492,34 +474,41 @@ def _plots(results: dict, shots: dict, out: Path) -> list[str]:
 
 
 # ---------------------------------------------------------------------------------- report
-def _vertical_paths_figure(shots: dict, out: Path) -> str:
-    """SR and IR paths, seen from above (the head's x-y plane), in abduction, central gaze, adduction."""
+def _paths_figure(shots: dict, muscles, colors: dict, axis: int, ylabel: str, title: str, path: Path) -> str:
+    """Two recti's GL and OL paths and pulley tubes in each of ``shots`` (one colour each), the head's
+    x axis against its ``axis`` (1: nasal, seen from above; 2: superior, the sagittal view)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
-    colors = {"abduction": "tab:red", "central": "k", "adduction": "tab:blue"}
-    for ax, m in zip(axes, ("SR", "IR")):
+    for ax, m in zip(axes, muscles):
         ax.add_patch(plt.Circle((0, 0), 12.0, fill=False, color="0.6"))
         for name, shot in shots.items():
             for layer, style in (("GL", "-"), ("OL", "--")):
                 p = shot.paths_mm[f"{m}_{layer}"]
-                ax.plot(p[:, 0], p[:, 1], style, color=colors[name], lw=1.6 if layer == "GL" else 1.2,
-                        label=f"{name} {layer}" if m == "SR" else None)
+                ax.plot(p[:, 0], p[:, axis], style, color=colors[name], lw=1.6 if layer == "GL" else 1.2,
+                        label=f"{name} {layer}" if m == muscles[0] else None)
             tube = shot.paths_mm[f"{m}_tube"]
-            ax.plot(tube[:, 0], tube[:, 1], "-", color=colors[name], lw=7, alpha=0.3, solid_capstyle="butt")
+            ax.plot(tube[:, 0], tube[:, axis], "-", color=colors[name], lw=7, alpha=0.3, solid_capstyle="butt")
         ax.set_title(f"{m}: GL (solid), OL (dashed), pulley tube (band)")
         ax.set_xlabel("anterior (mm)")
         ax.set_aspect("equal")
         ax.set_xlim(-36, 14)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("nasal (mm)")
+    axes[0].set_ylabel(ylabel)
     axes[0].legend(fontsize=7, ncol=3, loc="lower left")
-    fig.suptitle("SR and IR paths in 30 deg abduction, central gaze and 30 deg adduction (seen from above)")
+    fig.suptitle(title)
     fig.tight_layout()
-    return _save(fig, out / "figure1_vertical_recti_paths.png")
+    return _save(fig, path)
+
+
+def _vertical_paths_figure(shots: dict, out: Path) -> str:
+    """SR and IR paths, seen from above (the head's x-y plane), in abduction, central gaze, adduction."""
+    return _paths_figure(shots, ("SR", "IR"), {"abduction": "tab:red", "central": "k", "adduction": "tab:blue"}, 1,
+                         "nasal (mm)", "SR and IR paths in 30 deg abduction, central gaze and 30 deg adduction (seen "
+                         "from above)", out / "figure1_vertical_recti_paths.png")
 
 
 def _controller_phrase(results: dict) -> str:

@@ -75,26 +75,32 @@ def evaluate(overrides: dict, params=None, settle: float = 0.25) -> dict:
             "suspension_max_g": float(S.max()), "failed": failed}
 
 
-def tune(out_dir: str | Path, grid: dict | None = None, params=None, progress: bool = True) -> dict:
-    grid = GRID if grid is None else grid
-    base = params if params is not None else load_params()
-    out = Path(out_dir)
+def _grid_search(out: Path, filename: str, grid: dict, base, overrides_of, evaluate_of, objective: str,
+                 progress: bool) -> dict:
+    """Every combination of ``grid``: its overrides, evaluated; ranked by the failed checks, then by
+    ``objective``; written to ``out/filename``."""
     out.mkdir(parents=True, exist_ok=True)
     keys = list(grid)
     combos = [dict(zip(keys, vals)) for vals in itertools.product(*(grid[k] for k in keys))]
     bar = _Progress(len(combos), enabled=progress)
     rows = []
     for cand in combos:
-        ov = overrides_for(cand, base)
-        rows.append({"candidate": cand, "overrides": ov, **evaluate(ov, base)})
+        ov = overrides_of(cand, base)
+        rows.append({"candidate": cand, "overrides": ov, **evaluate_of(ov, base)})
         bar.update(1, f"{len(rows)}/{len(combos)}")
     bar.close()
-    rows.sort(key=lambda r: (len(r["failed"]), r["table1_mean_abs_diff_mm"]))
+    rows.sort(key=lambda r: (len(r["failed"]), r[objective]))
     result = {"grid": grid, "best": rows[0], "candidates": rows}
-    tmp = out / "tuning.json.tmp"
+    tmp = out / f"{filename}.tmp"
     tmp.write_text(json.dumps(result, indent=1))
-    tmp.replace(out / "tuning.json")
+    tmp.replace(out / filename)
     return result
+
+
+def tune(out_dir: str | Path, grid: dict | None = None, params=None, progress: bool = True) -> dict:
+    return _grid_search(Path(out_dir), "tuning.json", GRID if grid is None else grid,
+                        params if params is not None else load_params(), overrides_for, evaluate,
+                        "table1_mean_abs_diff_mm", progress)
 
 
 #: The four_recti variant's SR and IR tubes: the outer suspensions' orientation (sideways and
@@ -147,25 +153,9 @@ def evaluate_vertical(overrides: dict, params=None, settle: float = 0.3) -> dict
 def tune_vertical_recti(out_dir: str | Path, grid: dict | None = None, params=None, progress: bool = True) -> dict:
     """Grid search over the SR and IR tubes' outer suspensions (:data:`GRID_VERTICAL`), ranked by
     the failed checks, then the largest |sideslip|; writes ``tuning_vertical_recti.json``."""
-    grid = GRID_VERTICAL if grid is None else grid
-    base = params if params is not None else load_params()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    keys = list(grid)
-    combos = [dict(zip(keys, vals)) for vals in itertools.product(*(grid[k] for k in keys))]
-    bar = _Progress(len(combos), enabled=progress)
-    rows = []
-    for cand in combos:
-        ov = vertical_overrides_for(cand, base)
-        rows.append({"candidate": cand, "overrides": ov, **evaluate_vertical(ov, base)})
-        bar.update(1, f"{len(rows)}/{len(combos)}")
-    bar.close()
-    rows.sort(key=lambda r: (len(r["failed"]), r["max_abs_sideslip_mm"]))
-    result = {"grid": grid, "best": rows[0], "candidates": rows}
-    tmp = out / "tuning_vertical_recti.json.tmp"
-    tmp.write_text(json.dumps(result, indent=1))
-    tmp.replace(out / "tuning_vertical_recti.json")
-    return result
+    return _grid_search(Path(out_dir), "tuning_vertical_recti.json", GRID_VERTICAL if grid is None else grid,
+                        params if params is not None else load_params(), vertical_overrides_for, evaluate_vertical,
+                        "max_abs_sideslip_mm", progress)
 
 
 def write_params(overrides: dict, src: str | Path, dst: str | Path, note: str | dict, status: str | None = None) -> Path:
