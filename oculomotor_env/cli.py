@@ -257,7 +257,7 @@ def cmd_tune_pulleys(args) -> int:
 
         result = tune_vertical_recti(args.out, params=params, progress=not args.quiet)
         for r in result["candidates"]:
-            print(f"  {r['candidate']}: largest |sideslip| {r['max_abs_sideslip_mm']:.2f} mm, suspensions up to "
+            print(f"  tethers {r['candidate']['sideways_stiffness']:g} gf/mm: largest |sideslip| {r['max_abs_sideslip_mm']:.2f} mm, suspensions up to "
                   f"{max(r['suspension_max_g'].values()):.1f} g, APH slope (validation) "
                   + ", ".join(f"{m} {v:.2f}" for m, v in r["aph_slope_validation"].items())
                   + f"; failed: {', '.join(r['failed']) or 'none'}")
@@ -266,7 +266,8 @@ def cmd_tune_pulleys(args) -> int:
         if args.write_params:
             src = args.params or default_params_path()
             write_params(result["best"]["overrides"], src, args.write_params,
-                         "tuned by `oculomotor tune-pulleys --variant four_recti` (oculomotor_env/analysis/tune.py); estimate")
+                         "fitted to the SR/IR sideslip bound of 0.4 mm by `oculomotor tune-pulleys --variant four_recti` "
+                         "(oculomotor_env/analysis/tune.py)", status="fitted")
             print(f"  wrote {args.write_params} with the best values")
         return 0
     result = tune(args.out, params=params, progress=not args.quiet)
@@ -291,7 +292,7 @@ def tune_pulleys_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--write-params", default=None, help="write a parameter TOML with the best values")
     p.add_argument("--variant", choices=("horizontal", "four_recti"), default="horizontal",
                    help="horizontal: the LR and MR tubes against Table 1 and Figure 3 (default); four_recti: the SR "
-                        "and IR tubes of that variant against the sideslip bound")
+                        "and IR tubes' transverse tethers of that variant against the sideslip bound")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

@@ -21,6 +21,9 @@ GL strand (LR, MR)        annulus -> posterior and anterior via points inside th
 OL strand (LR, MR)        annulus -> OL insertion on the outer wall of the pulley tube
 pulley tube               body ``<M>_tube`` on 3 slide joints (tube frame: axial, vertical,
                           outward) at the dataset's pulley point
+transverse tether         (four_recti: SR, IR) a linear spring on the tube's sideways slide (its
+                          frame's v axis), at rest in the primary position: holds the tube's
+                          transverse position, adds nothing to its AP travel
 outer suspensions (4)     tendons from fixed orbital-wall sites to the tube ends, superior and
                           inferior; linear one-sided springs, prestrained so they are taut
 inner suspensions (4)     two followers (posterior, anterior) inside the tube carry the GL via
@@ -401,6 +404,16 @@ def _add_tube_body(b: _Build, m: str, tf: _TubeFrame) -> mujoco.MjsBody:
     return tube
 
 
+def _add_transverse_tether(b: _Build, m: str) -> None:
+    """The tissue that holds a tube's transverse position (``[tethers.<M>]``, if the parameters have
+    one): a linear spring on its sideways slide only, at rest in the primary position (qpos 0).
+
+    The outer suspensions are prestrained, so stiffening them would also stiffen AP travel (by their
+    tension over their length); a spring on the sideways slide leaves AP travel free."""
+    if m in b.p.tethers:
+        b.spec.joint(f"{m}_tube_vertical").stiffness = [b.p.tethers[m]["sideways_stiffness"].si, 0.0, 0.0]
+
+
 def _add_outer_suspensions(b: _Build, m: str, tf: _TubeFrame, tube: mujoco.MjsBody) -> None:
     """4 springs from fixed orbital-wall sites to the tube wall at each end, superior and inferior."""
     t = b.p.pulleys[m]
@@ -457,6 +470,7 @@ def _add_layered_muscle(b: _Build, m: str) -> None:
     b.frames[m] = frame
     tf = _TubeFrame(frame)
     tube = _add_tube_body(b, m, tf)
+    _add_transverse_tether(b, m)
     _add_outer_suspensions(b, m, tf, tube)
     _add_followers(b, m, tf, tube)
     _add_side_site(b, f"{m}_side", pulley, insertion)

@@ -189,6 +189,32 @@ def test_a_contrast_of_an_unknown_cell_is_refused(tmp_path):
         study_cells.study_plan(load_config(p))
 
 
+def test_an_unknown_contrast_measure_is_refused(tmp_path):
+    p = tmp_path / "c.yaml"
+    p.write_text("name: x\ntimesteps: 10\nstore: s\nenv_kwargs: {task: saccade}\ncells: {a: {seeds: [0]}, b: {seeds: [0]}}\n"
+                 "study: {contrasts: [[a, b]], contrast_measures: [torsion_sd_deg, torsion_wobble]}\n")
+    with pytest.raises(ValueError, match="torsion_wobble"):
+        study_cells.study_plan(load_config(p))
+
+
+def test_the_listing_variant_config_pairs_the_variant_with_the_ol_gl_studys_cell():
+    """Its saccade_2d cell is the OL/GL study's, trial for trial (the same names and settings), so the
+    stored trials copied from that study are that cell; the variant cell differs only in the plant."""
+    from training.sweep import resolve_trial, trial_configs, trial_name
+
+    root = Path(__file__).resolve().parents[1] / "training" / "sweeps"
+    spec, ol_gl = load_config(root / "listing_variant.yaml"), load_config(root / "ol_gl_v2.yaml")
+    plan = study_cells.study_plan(spec)
+    assert plan["contrasts"] == [["saccade_2d_four_recti", "saccade_2d"]] and plan["contrast_measures"][0] == "torsion_sd_deg"
+    theirs = {trial_name(c): resolve_trial(ol_gl, c) for c in trial_configs(ol_gl) if c["cell"] == "saccade_2d"}
+    ours = {trial_name(c): resolve_trial(spec, c) for c in trial_configs(spec)}
+    for name, cell in theirs.items():
+        assert ours[name] == cell
+        variant = ours[name.replace("saccade_2d", "saccade_2d_four_recti")]
+        assert variant["env_kwargs"] == {**cell["env_kwargs"], "variant": "four_recti"}
+        assert {k: v for k, v in variant.items() if k != "env_kwargs"} == {k: v for k, v in cell.items() if k != "env_kwargs"}
+
+
 def test_the_repositorys_study_config_is_the_stated_design():
     spec = load_config(Path(__file__).resolve().parents[1] / "training" / "sweeps" / "ol_gl_v2.yaml")
     seeds = {c: len(v.get("seeds", spec["seeds"])) for c, v in spec["cells"].items()}

@@ -96,6 +96,45 @@ def test_a_vertical_orbital_layer_pulls_its_pulley_posteriorly(variant, mu):
     assert abs(shift[other, 0]) < 0.5 * abs(shift[row, 0])
 
 
+def test_the_transverse_tether_is_a_spring_on_sideways_travel_only(variant):
+    """Analytic case: a tube displaced by d along its sideways slide feels an extra -k d against the
+    same plant without tethers (k = ``tethers.<M>.sideways_stiffness``; the suspensions' share is the
+    same in both), and no extra force when displaced along its axis or outward; LR and MR have none."""
+    import mujoco
+
+    free = Plant(variant="four_recti", overrides={"tethers.SR.sideways_stiffness": 0.0, "tethers.IR.sideways_stiffness": 0.0})
+
+    def spring_force(plant, joint):
+        plant.reset()
+        m, d = plant.model, plant.data
+        j = m.joint(joint)
+        d.qpos[m.jnt_qposadr[j.id]] = 1e-4  # 0.1 mm
+        mujoco.mj_forward(m, d)
+        return d.qfrc_spring[m.jnt_dofadr[j.id]]
+
+    for mu in ("SR", "IR"):
+        k = variant.params.tethers[mu]["sideways_stiffness"].si
+        assert k > 0
+        for axis, expected in (("vertical", -k * 1e-4), ("axial", 0.0), ("outward", 0.0)):
+            extra = spring_force(variant, f"{mu}_tube_{axis}") - spring_force(free, f"{mu}_tube_{axis}")
+            assert extra == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    m = variant.model
+    for mu in ("LR", "MR"):
+        assert all(m.jnt_stiffness[m.joint(f"{mu}_tube_{a}").id] == 0 for a in ("axial", "vertical", "outward"))
+    variant.reset()
+
+
+def test_a_tether_is_validated_and_optional():
+    from oculomotor_env.params import ParameterError
+
+    with pytest.raises(ParameterError, match="tethers.SR.sideways_stiffness = -1.0 is invalid; allowed: \\[0, 1000\\] gf/mm"):
+        load_params(overrides={"tethers.SR.sideways_stiffness": -1.0})
+    free = Plant(variant="four_recti", overrides={"tethers.SR.sideways_stiffness": 0.0})
+    assert free.model.jnt_stiffness[free.model.joint("SR_tube_vertical").id] == 0
+    v010 = load_params(M.__file__.replace("model.py", "params/plant_v0_1_0.toml"))
+    assert v010.tethers == {}  # an older file without tethers still loads
+
+
 def test_an_unknown_variant_or_a_missing_tube_table_is_named(tmp_path):
     with pytest.raises(ValueError, match="variant = 'six'.*'horizontal'.*'four_recti'"):
         Plant(variant="six")
@@ -303,3 +342,20 @@ def test_episode_metrics_report_every_bilaminar_rectus_of_the_variant():
                            layered=VARIANTS["four_recti"])
     mid = next(b for b in curve if b["center_deg"] == 0.0)
     assert mid["ol_minus_gl"]["IR"] == pytest.approx(-0.4) and mid["innervation"]["SO"] == 0.0
+
+
+def test_the_tethers_hold_the_vertical_pulleys_sideways_and_leave_their_ap_travel(tmp_path):
+    """The SR/IR tuning on a two-point grid: without tethers the sideslip in adduction breaks the
+    0.4 mm bound; with stiff ones it holds, and the APH slopes (validation, never ranked on) barely move."""
+    import json
+
+    from oculomotor_env.analysis.tune import tune_vertical_recti
+
+    result = tune_vertical_recti(tmp_path, grid={"sideways_stiffness": [0.0, 60.0]}, progress=False)
+    rows = {r["candidate"]["sideways_stiffness"]: r for r in result["candidates"]}
+    assert result["best"]["candidate"] == {"sideways_stiffness": 60.0}
+    assert "SR sideslip in adduction" in rows[0.0]["failed"] and rows[0.0]["max_abs_sideslip_mm"] > 0.4
+    assert rows[60.0]["max_abs_sideslip_mm"] <= 0.4 and not any("sideslip" in f for f in rows[60.0]["failed"])
+    for k in ("aph_slope_SR", "aph_slope_IR"):
+        assert abs(rows[60.0]["aph_slope_validation"][k] - rows[0.0]["aph_slope_validation"][k]) < 0.05
+    assert json.loads((tmp_path / "tuning_vertical_recti.json").read_text())["best"] == result["best"]

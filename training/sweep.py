@@ -396,7 +396,7 @@ def warm_start_states(spec: dict, log=None) -> list[dict]:
 
     import oculomotor_env  # noqa: F401
 
-    keys = ("plant_overrides", "params", "directions", "gaze_range_deg", "start_grid_deg")
+    keys = ("variant", "plant_overrides", "params", "directions", "gaze_range_deg", "start_grid_deg")
     seen, done = set(), []
     for config in trial_configs(spec):
         cell = resolve_trial(spec, config)

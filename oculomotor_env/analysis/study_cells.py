@@ -84,6 +84,9 @@ def study_plan(spec: dict) -> dict:
             raise ValueError(f"study.contrasts: [{a}, {b}] names a cell that is not in cells ({', '.join(cells)})")
     if not 0 < float(plan["success_min"]) <= 1:
         raise ValueError(f"study.success_min = {plan['success_min']!r}; need (0, 1]")
+    unknown = [k for k in plan.get("contrast_measures", []) if k not in CELL_KEYS]
+    if unknown:
+        raise ValueError(f"study.contrast_measures: unknown measure(s) {', '.join(unknown)}; allowed: {', '.join(CELL_KEYS)}")
     return plan
 
 
@@ -211,7 +214,7 @@ def analyse(spec: dict, trials: list[dict], plan: dict) -> dict:
         cells[name] = c
     contrasts = []
     for a, b in plan["contrasts"]:
-        for k in CONTRAST_KEYS:
+        for k in plan.get("contrast_measures", CONTRAST_KEYS):  # the config's list, else the OL/GL study's
             va, vb = cells[a]["values"][k], cells[b]["values"][k]
             xa, xb = _finite(va), _finite(vb)
             if xa.size == 0 or xb.size == 0:

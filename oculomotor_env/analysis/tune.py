@@ -103,25 +103,17 @@ def tune(out_dir: str | Path, grid: dict | None = None, params=None, progress: b
                         "table1_mean_abs_diff_mm", progress)
 
 
-#: The four_recti variant's SR and IR tubes: the outer suspensions' orientation (sideways and
-#: outward components of their origin offsets, mm) and a common multiplier of their stiffness.
+#: The four_recti variant's SR and IR tubes: the stiffness of their transverse tethers (gf/mm;
+#: ``[tethers.SR]``, ``[tethers.IR]``). The outer suspensions stay as packaged: they are prestrained, so
+#: stiffening them also stiffens AP travel, and a grid over their stiffness and orientation found no
+#: candidate with both |sideslip| <= 0.4 mm and an APH slope >= 0.5 (the slope fell to 0.27-0.39).
 GRID_VERTICAL = {
-    "outer_offset_sideways": [8.0, 12.0],
-    "outer_offset_outward": [2.0, 6.0],
-    "outer_stiffness_factor": [1.0, 2.0, 3.0, 4.0],
+    "sideways_stiffness": [0.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 60.0],
 }
 
 
 def vertical_overrides_for(candidate: dict, params) -> dict:
-    ov = {}
-    for m in ("SR", "IR"):
-        for end in ("anterior", "posterior"):
-            off = list(params.get(f"pulleys.{m}.outer_{end}_offset").value)
-            off[1], off[2] = candidate["outer_offset_sideways"], candidate["outer_offset_outward"]
-            ov[f"pulleys.{m}.outer_{end}_offset"] = off
-            k = params.get(f"pulleys.{m}.outer_{end}_stiffness").value
-            ov[f"pulleys.{m}.outer_{end}_stiffness"] = k * candidate["outer_stiffness_factor"]
-    return ov
+    return {f"tethers.{m}.sideways_stiffness": candidate["sideways_stiffness"] for m in ("SR", "IR")}
 
 
 def evaluate_vertical(overrides: dict, params=None, settle: float = 0.3) -> dict:
@@ -144,18 +136,21 @@ def evaluate_vertical(overrides: dict, params=None, settle: float = 0.3) -> dict
         if S[:, idx].min() < 1.0 or S[:, idx].max() > 20.0:
             failed.append(f"{m} suspension force outside 1-20 g")
     slope = vertical_fixation_targets(fixation_sweep(plant, ctrl, list(np.arange(-30.0, 30.01, 10.0)), settle, vertical=True))
+    restraint = sum(plant.params.get(f"tethers.{m}.sideways_stiffness").value for m in ("SR", "IR") if m in plant.params.tethers)
     return {"sideslip_mm": {m: {g: d["sideways_mm"] for g, d in gz.items()} for m, gz in vr.items()},
+            "tether_stiffness_sum_gf_mm": float(restraint),
             "max_abs_sideslip_mm": float(max(abs(d["sideways_mm"]) for gz in vr.values() for d in gz.values())),
             "suspension_max_g": {m: float(S[:, [i for i, n in enumerate(names) if n.startswith(m + "_")]].max()) for m in ("SR", "IR")},
             "aph_slope_validation": slope, "failed": failed}
 
 
 def tune_vertical_recti(out_dir: str | Path, grid: dict | None = None, params=None, progress: bool = True) -> dict:
-    """Grid search over the SR and IR tubes' outer suspensions (:data:`GRID_VERTICAL`), ranked by
-    the failed checks, then the largest |sideslip|; writes ``tuning_vertical_recti.json``."""
+    """Grid search over the SR and IR tubes' suspensions and tethers (:data:`GRID_VERTICAL`), ranked
+    by the failed checks, then the weakest tethers (the least restraint that meets the bound);
+    writes ``tuning_vertical_recti.json``."""
     return _grid_search(Path(out_dir), "tuning_vertical_recti.json", GRID_VERTICAL if grid is None else grid,
                         params if params is not None else load_params(), vertical_overrides_for, evaluate_vertical,
-                        "max_abs_sideslip_mm", progress)
+                        "tether_stiffness_sum_gf_mm", progress)
 
 
 def write_params(overrides: dict, src: str | Path, dst: str | Path, note: str | dict, status: str | None = None) -> Path:

@@ -155,8 +155,12 @@ _PULLEY_SCHEMA = {
     "inner_stiffness": _Spec("gf/mm", **_NONNEG, hi=1000.0),
     "inner_prestrain": _Spec("-", lo=0.0, hi=0.9),
 }
-_GROUPS = {"muscles": (MUSCLES, _MUSCLE_SCHEMA), "pulleys": (PULLEY_MUSCLES, _PULLEY_SCHEMA)}
-_REQUIRED = {"muscles": MUSCLES, "pulleys": LAYERED_MUSCLES}  # SR and IR pulley tubes are optional
+_TETHER_SCHEMA = {
+    "sideways_stiffness": _Spec("gf/mm", **_NONNEG, hi=1000.0),
+}
+_GROUPS = {"muscles": (MUSCLES, _MUSCLE_SCHEMA), "pulleys": (PULLEY_MUSCLES, _PULLEY_SCHEMA),
+           "tethers": (PULLEY_MUSCLES, _TETHER_SCHEMA)}
+_REQUIRED = {"muscles": MUSCLES, "pulleys": LAYERED_MUSCLES, "tethers": ()}  # SR/IR tubes, tethers: optional
 
 
 class ParameterError(ValueError):
@@ -253,7 +257,7 @@ class PlantParams:
             self.sections[name] = _check_section(name, raw[name], schema)
         self.groups: dict[str, dict[str, dict[str, Quantity]]] = {}
         for group, (names, schema) in _GROUPS.items():
-            table = raw.get(group)
+            table = raw.get(group, {} if not _REQUIRED[group] else None)
             if not isinstance(table, Mapping):
                 raise ParameterError(f"missing section [{group}]")
             unknown = sorted(set(table) - set(names))
@@ -284,6 +288,11 @@ class PlantParams:
     @property
     def pulleys(self) -> dict[str, dict[str, Quantity]]:
         return self.groups["pulleys"]
+
+    @property
+    def tethers(self) -> dict[str, dict[str, Quantity]]:
+        """Transverse tethers of the pulley tubes (``[tethers.<M>]``, optional; only SR and IR have one)."""
+        return self.groups["tethers"]
 
     def get(self, path: str) -> Quantity:
         """Quantity by dotted path, e.g. ``"pulleys.LR.outer_prestrain"``."""
