@@ -58,12 +58,14 @@ def worker():
 
 
 def _leaves():
-    """(dotted path, spec) of every numeric parameter."""
+    """(dotted path, spec) of every numeric parameter of the packaged file (a group's optional entries,
+    such as tethers for LR and MR, only where the file has them)."""
     out = []
     for sec, schema in _SCHEMA.items():
         out += [(f"{sec}.{k}", s) for k, s in schema.items() if s.kind in ("float", "vec3")]
     for group, (names, schema) in _GROUPS.items():
-        out += [(f"{group}.{n}.{k}", s) for n in names for k, s in schema.items() if s.kind in ("float", "vec3")]
+        out += [(f"{group}.{n}.{k}", s) for n in names if n in DEFAULT.groups[group]
+                for k, s in schema.items() if s.kind in ("float", "vec3")]
     return out
 
 
