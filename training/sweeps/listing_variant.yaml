@@ -43,6 +43,7 @@ cells:
   saccade_2d_four_recti: {env_kwargs: {variant: four_recti}}
 evaluation: {episodes: 50, seed: 100000}
 study:
+  title: "Listing's law under learned 2-D control: the four-recti variant against the default plant"
   success_min: 0.9
   alpha: 0.05
   power: 0.8
