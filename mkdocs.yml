@@ -43,6 +43,8 @@ exclude_docs: |
   *.db
   ol_gl_study_v2/trials/
   ol_gl_study_v2/conclusion.md
+  listing_variant_study/trials/
+  listing_variant_study/conclusion.md
 nav:
   - Home: index.md
   - Getting started: getting-started.md
@@ -67,6 +69,7 @@ nav:
       - Bench: benchmark/bench/bench.md
       - "OL/GL emergence study (v2)": ol_gl_study_v2/report.md
       - "Listing's law from the plant": listing/report.md
+      - "Listing's law under learned control, variant against default": listing_variant_study/report.md
       - "Four-recti variant against the default plant": variant/report.md
       - "Four-recti variant: reproduction": variant/reproduction_four_recti/report.md
       - "Four-recti variant: reproduction of the default plant beside it": variant/reproduction_horizontal/report.md

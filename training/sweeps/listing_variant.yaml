@@ -27,7 +27,8 @@
 # tertiary gaze, OL - GL of LR and MR in fixation, their APH slopes, effort and endpoint error.
 # Written before the first variant trial started.
 #
-# Changes after the first run (each with its reason): none yet.
+# Changes after the first run (each with its reason): study.title added while the trials ran (the
+# report's heading only; no effect on the trials or the analysis).
 name: listing_variant
 description: Listing's law under learned 2-D control, four-recti variant against the default plant (2 cells)
 algo: ppo
