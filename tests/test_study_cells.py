@@ -181,19 +181,15 @@ def test_bad_cells_configs_name_the_problem(tmp_path, text, match):
         load_config(p)
 
 
-def test_a_contrast_of_an_unknown_cell_is_refused(tmp_path):
-    p = tmp_path / "c.yaml"
-    p.write_text("name: x\ntimesteps: 10\nstore: s\nenv_kwargs: {task: saccade}\ncells: {a: {seeds: [0]}}\n"
-                 "study: {contrasts: [[a, nope]]}\n")
-    with pytest.raises(ValueError, match="nope"):
-        study_cells.study_plan(load_config(p))
-
-
-def test_an_unknown_contrast_measure_is_refused(tmp_path):
+@pytest.mark.parametrize("study, match", [
+    ("{contrasts: [[a, nope]]}", "nope"),
+    ("{contrasts: [[a, b]], contrast_measures: [torsion_sd_deg, torsion_wobble]}", "torsion_wobble"),
+])
+def test_a_contrast_of_an_unknown_cell_or_measure_is_refused(tmp_path, study, match):
     p = tmp_path / "c.yaml"
     p.write_text("name: x\ntimesteps: 10\nstore: s\nenv_kwargs: {task: saccade}\ncells: {a: {seeds: [0]}, b: {seeds: [0]}}\n"
-                 "study: {contrasts: [[a, b]], contrast_measures: [torsion_sd_deg, torsion_wobble]}\n")
-    with pytest.raises(ValueError, match="torsion_wobble"):
+                 f"study: {study}\n")
+    with pytest.raises(ValueError, match=match):
         study_cells.study_plan(load_config(p))
 
 

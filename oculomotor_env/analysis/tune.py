@@ -145,8 +145,8 @@ def evaluate_vertical(overrides: dict, params=None, settle: float = 0.3) -> dict
 
 
 def tune_vertical_recti(out_dir: str | Path, grid: dict | None = None, params=None, progress: bool = True) -> dict:
-    """Grid search over the SR and IR tubes' suspensions and tethers (:data:`GRID_VERTICAL`), ranked
-    by the failed checks, then the weakest tethers (the least restraint that meets the bound);
+    """Grid search over the SR and IR tubes' transverse tethers (:data:`GRID_VERTICAL`), ranked by
+    the failed checks, then the weakest tethers (the least restraint that meets the bound);
     writes ``tuning_vertical_recti.json``."""
     return _grid_search(Path(out_dir), "tuning_vertical_recti.json", GRID_VERTICAL if grid is None else grid,
                         params if params is not None else load_params(), vertical_overrides_for, evaluate_vertical,
