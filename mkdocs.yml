@@ -80,6 +80,8 @@ nav:
       - "Hess chart: healthy": clinic/healthy/report.md
       - "Hess chart: abducens_palsy_complete": clinic/abducens_palsy_complete/report.md
       - "Hess chart: abducens_palsy_partial": clinic/abducens_palsy_partial/report.md
+      - "Hess chart: lr_superior_compartment_palsy": clinic/lr_superior_compartment_palsy/report.md
+      - "Compartmental against whole-muscle LR palsy": clinic/compartmental/report.md
       - "Hess chart: trochlear_palsy": clinic/trochlear_palsy/report.md
       - "Hess chart: oculomotor_palsy": clinic/oculomotor_palsy/report.md
       - "Hess chart: mr_recession_6mm": clinic/mr_recession_6mm/report.md

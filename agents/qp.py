@@ -55,7 +55,7 @@ import numpy as np
 from scipy.linalg.lapack import dposv
 
 from oculomotor_env import kinematics as kin
-from oculomotor_env.model import STRANDS
+from oculomotor_env.model import STRANDS, layer_pairs
 from oculomotor_env.plant import Plant
 
 __all__ = ["QPController", "Goal", "minimum_jerk", "effort_weight_vector", "LINEARIZATIONS"]
@@ -284,12 +284,13 @@ class QPController:
         self._globe_body = plant._globe_body
         self._eye3 = np.eye(3)
         self._rows[0, :, self._ball_dof : self._ball_dof + 3] = self._eye3
-        # constraint rows: OL - GL >= d for every bilaminar rectus (LR and MR; all four in four_recti)
-        layered = plant.layered
-        self._A_con = np.zeros((len(layered), ns))
-        for r, mu in enumerate(layered):
-            self._A_con[r, [names.index(f"{mu}_GL"), names.index(f"{mu}_OL")]] = [-1.0, 1.0]
-        nc = len(layered)
+        # constraint rows: OL - GL >= d for every bilaminar rectus (LR and MR; all four in four_recti),
+        # per compartment in a compartmented one (each compartment's OL and GL)
+        pairs = [pair for mu in plant.layered for pair in layer_pairs(mu, plant.plant_model.compartmented)]
+        self._A_con = np.zeros((len(pairs), ns))
+        for r, (gl, ol) in enumerate(pairs):
+            self._A_con[r, [names.index(gl), names.index(ol)]] = [-1.0, 1.0]
+        nc = len(pairs)
         self._last = np.zeros(ns)
         self._last_ok = False
         # the QP's constant pieces (built once): bounds, constraint rows, weights

@@ -242,7 +242,8 @@ class BinocularPlant:
         self.plant_model: BinocularPlantModel = build_binocular_model(params, variant, eye_params)
         self.variant = variant
         self.layered = self.plant_model.layered
-        self.strand_names = BINOCULAR_STRANDS if self.layered == ("LR", "MR") else binocular_strand_names(self.layered)
+        self.strand_names = (BINOCULAR_STRANDS if self.layered == ("LR", "MR") and not self.plant_model.compartmented
+                             else binocular_strand_names(self.layered, self.plant_model.compartmented))
         self.model = self.plant_model.model
         self.data = mujoco.MjData(self.model)
         self.n_strands = len(self.strand_names)

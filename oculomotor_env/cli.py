@@ -84,11 +84,12 @@ def add_params(p: argparse.ArgumentParser) -> None:
 
 
 def add_variant(p: argparse.ArgumentParser) -> None:
-    from oculomotor_env.params import DEFAULT_VARIANT, VARIANTS
+    from oculomotor_env.params import DEFAULT_VARIANT, VARIANT_COMPARTMENTS, VARIANTS
 
-    p.add_argument("--variant", choices=tuple(VARIANTS), default=DEFAULT_VARIANT,
+    # the paper's checks read one GL and one OL per rectus: the compartment variant is the clinic's
+    p.add_argument("--variant", choices=tuple(v for v in VARIANTS if not VARIANT_COMPARTMENTS[v]), default=DEFAULT_VARIANT,
                    help="plant variant: horizontal (LR and MR bilaminar, 8 innervations) or four_recti (all four "
-                        "recti, 12) (default %(default)s)")
+                        "recti, 10) (default %(default)s)")
 
 
 # ------------------------------------------------------------------ model info, model export
@@ -972,7 +973,7 @@ def cmd_hess(args) -> int:
     condition = None if args.condition in (None, "none", "healthy") else args.condition
     update, close = _progress(2 * len(positions), not args.quiet, "hess")
     try:
-        chart = hess_chart(condition, eye=args.eye, positions=positions, progress=update)
+        chart = hess_chart(condition, eye=args.eye, positions=positions, progress=update, variant=args.variant)
     finally:
         close()
     strict = strict_hering_drift(POSITIONS_9) if condition is None else None
@@ -990,6 +991,10 @@ def hess_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--condition", default=None,
                    help="a named condition or surgery of oculomotor_env/params/conditions.toml (none: the healthy plant)")
     p.add_argument("--eye", choices=("R", "L"), default="R", help="the eye with the condition (default R)")
+    from oculomotor_env.params import DEFAULT_VARIANT, VARIANTS
+
+    p.add_argument("--variant", choices=tuple(VARIANTS), default=DEFAULT_VARIANT,
+                   help="the plant of both eyes (default %(default)s; lr_compartments for a compartmental palsy)")
     p.add_argument("--positions", choices=("9", "fine"), default="9",
                    help="9: the diagnostic positions at 15 deg; fine: a 5 x 5 grid to 30 deg (about 3x longer)")
     p.add_argument("--out", required=True, help="output folder for report.md, hess.json and hess.png")
@@ -1016,6 +1021,33 @@ def clinic_dynamics_arguments(p: argparse.ArgumentParser) -> None:
                    help="qp or a trained Pursuit-v0 agent's folder for the pursuit measure (default: the QP when --policy "
                         "is qp, else no pursuit)")
     p.add_argument("--out", required=True, help="output folder for report.md and dynamics.json")
+
+
+def cmd_compartmental_palsy(args) -> int:
+    from oculomotor_env.analysis.clinic.compartmental import UNCERTAINTY, compartmental_question
+    from oculomotor_env.analysis.evaluate import _progress
+
+    plants = UNCERTAINTY[:1] if args.packaged_only else UNCERTAINTY
+    update, close = _progress(3 * len(plants), not args.quiet, "compartmental-palsy")
+    try:
+        r = compartmental_question(args.out, uncertainty=plants, progress=update)
+    finally:
+        close()
+    for where, rows in r["comparison"].items():
+        sep = [x["measure"] for x in rows if x["separates"]]
+        print(f"matched at {where}: separating measures: {', '.join(sep) if sep else 'none'}")
+    print(f"wrote {Path(args.out) / 'report.md'}, compartmental.json, hess.png, saccades.png")
+    return 0
+
+
+@command("compartmental-palsy", cmd_compartmental_palsy,
+         help="the seed's question: a compartmental LR palsy against a matched partial whole-muscle LR palsy",
+         outputs=[("out", "dir", "--out")])
+def compartmental_palsy_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", required=True, help="output folder for report.md, compartmental.json and the figures")
+    p.add_argument("--packaged-only", action="store_true",
+                   help="the packaged compartment parameters only, not the range over their uncertainty (5x faster)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def cmd_dataset(args) -> int:

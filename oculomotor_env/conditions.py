@@ -39,7 +39,7 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
-from oculomotor_env.params import MUSCLES, STATUSES, ParameterError
+from oculomotor_env.params import COMPARTMENTS, MUSCLES, STATUSES, ParameterError
 
 __all__ = ["Condition", "Surgery", "load_conditions", "resolve_conditions", "conditions_path",
            "surgery_overrides", "apply_palsies", "describe"]
@@ -52,7 +52,11 @@ MAX_RESECTION_MM = 15.0
 
 @dataclass(frozen=True)
 class Condition:
-    """A neurogenic palsy: the active force of every strand of ``muscles`` times ``force_gain`` (in [0, 1])."""
+    """A neurogenic palsy: the active force of every strand of ``muscles`` times ``force_gain`` (in [0, 1]).
+
+    ``compartment`` (``"superior"`` or ``"inferior"``): a compartmental palsy, of that compartment's
+    strands only (its GL and OL); it needs a plant whose muscles have compartments (the
+    ``lr_compartments`` variant for the LR), and other plants refuse it."""
 
     name: str
     muscles: tuple[str, ...]
@@ -60,6 +64,7 @@ class Condition:
     description: str = ""
     status: str = "estimate"
     source: str = "made in code"
+    compartment: str | None = None
 
     def __post_init__(self):
         bad = [m for m in self.muscles if m not in MUSCLES]
@@ -68,6 +73,9 @@ class Condition:
         g = self.force_gain
         if not (isinstance(g, (int, float)) and math.isfinite(g) and 0.0 <= g <= 1.0):
             raise ValueError(f"condition {self.name!r}: force_gain = {g!r}; allowed: a number in [0, 1]")
+        if self.compartment is not None and self.compartment not in COMPARTMENTS:
+            raise ValueError(f"condition {self.name!r}: compartment = {self.compartment!r}; allowed: "
+                             f"{', '.join(COMPARTMENTS)} (or none, the whole muscle)")
 
 
 @dataclass(frozen=True)
@@ -118,15 +126,17 @@ def _entry(origin: str, kind: str, name: str, raw) -> Condition | Surgery:
         raise ParameterError(f"{where}: expected a table")
     allowed = {"description", "muscles", "force_gain"} if kind == "conditions" else \
         {"description", "procedure", "muscle", "amount"}
-    unknown, missing = sorted(set(raw) - allowed), sorted(allowed - set(raw))
+    optional = {"compartment"} if kind == "conditions" else set()
+    unknown, missing = sorted(set(raw) - allowed - optional), sorted(allowed - set(raw))
     if unknown:
-        raise ParameterError(f"{where}: unknown field(s) {unknown}; allowed: {sorted(allowed)}")
+        raise ParameterError(f"{where}: unknown field(s) {unknown}; allowed: {sorted(allowed | optional)}")
     if missing:
         raise ParameterError(f"{where}: missing field(s) {missing}")
     try:
         if kind == "conditions":
             g, status, source = _quantity(f"{where}.force_gain", raw["force_gain"], "1")
-            return Condition(name, tuple(raw["muscles"]), g, str(raw["description"]), status, source)
+            return Condition(name, tuple(raw["muscles"]), g, str(raw["description"]), status, source,
+                             raw.get("compartment"))
         a, status, source = _quantity(f"{where}.amount", raw["amount"], "mm")
         return Surgery(name, str(raw["procedure"]), str(raw["muscle"]), a, str(raw["description"]), status, source)
     except ValueError as e:  # the dataclasses' own checks, with the file named
@@ -220,11 +230,20 @@ def apply_palsies(model, spec, strand_names, items, offset: int = 0, prefix: str
     ``model`` (actuators ``offset`` .. ``offset + len(strand_names)``, in ``strand_names`` order) and
     in its ``spec`` (actuators ``prefix + name``), so that the model's XML, which keys the start-state
     cache, says so too."""
+    from oculomotor_env.model import strand_compartment, strand_muscle
+
     for c in items:
         if not isinstance(c, Condition):
             continue
+        if c.compartment is not None:
+            split = {strand_muscle(n) for n in strand_names if strand_compartment(n) is not None}
+            lacking = [m for m in c.muscles if m not in split]
+            if lacking:
+                raise ValueError(f"condition {c.name!r} is a palsy of the {c.compartment} compartment of "
+                                 f"{', '.join(lacking)}, which this plant does not split into compartments; "
+                                 "use variant='lr_compartments' (the LR's compartments)")
         for i, name in enumerate(strand_names):
-            if name.split("_")[0] in c.muscles:
+            if strand_muscle(name) in c.muscles and c.compartment in (None, strand_compartment(name)):
                 model.actuator_gainprm[offset + i, 2] *= c.force_gain  # the muscle's peak active force (N)
                 spec.actuator(prefix + name).gainprm[2] *= c.force_gain
 
@@ -234,7 +253,8 @@ def describe(items) -> str:
     parts = []
     for c in items:
         if isinstance(c, Condition):
-            parts.append(f"{c.name} ({', '.join(c.muscles)} active force x {c.force_gain:g})")
+            where = ", ".join(c.muscles) + (f" {c.compartment} compartment" if c.compartment else "")
+            parts.append(f"{c.name} ({where} active force x {c.force_gain:g})")
         else:
             parts.append(f"{c.name} ({c.muscle} {c.procedure} {c.amount_mm:g} mm)")
     return "; ".join(parts) if parts else "none"

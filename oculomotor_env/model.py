@@ -59,13 +59,42 @@ from typing import Mapping
 import mujoco
 import numpy as np
 
-from oculomotor_env.params import DEFAULT_VARIANT, LAYERED_MUSCLES, MUSCLES, VARIANTS, PlantParams, load_params
+from oculomotor_env.params import (COMPARTMENTS, DEFAULT_VARIANT, LAYERED_MUSCLES, MUSCLES, VARIANT_COMPARTMENTS,
+                                   VARIANTS, PlantParams, load_params)
 
 
-def strand_names(layered: tuple[str, ...] = LAYERED_MUSCLES) -> tuple[str, ...]:
+COMPARTMENT_SUFFIX = {c: c[0].upper() for c in COMPARTMENTS}
+"""A compartment's strand-name suffix: ``LR_GLS``, ``LR_OLS`` (superior), ``LR_GLI``, ``LR_OLI`` (inferior)."""
+
+
+def layer_pairs(m: str, compartmented: tuple[str, ...] = ()) -> tuple[tuple[str, str], ...]:
+    """The (GL, OL) strand names of a bilaminar rectus: one pair, or one per compartment (superior first)."""
+    if m in compartmented:
+        return tuple((f"{m}_GL{x}", f"{m}_OL{x}") for x in COMPARTMENT_SUFFIX.values())
+    return ((f"{m}_GL", f"{m}_OL"),)
+
+
+def strand_names(layered: tuple[str, ...] = LAYERED_MUSCLES, compartmented: tuple[str, ...] = ()) -> tuple[str, ...]:
     """The contractile strands of a plant whose recti ``layered`` are bilaminar: in MUSCLES order,
-    a bilaminar muscle's GL before its OL."""
-    return tuple(n for m in MUSCLES for n in ((f"{m}_GL", f"{m}_OL") if m in layered else (m,)))
+    a bilaminar muscle's GL before its OL; a rectus in ``compartmented`` has that pair per compartment
+    (``LR_GLS, LR_OLS, LR_GLI, LR_OLI``)."""
+    return tuple(n for m in MUSCLES
+                 for n in ([x for pair in layer_pairs(m, compartmented) for x in pair] if m in layered else (m,)))
+
+
+def strand_muscle(name: str) -> str:
+    """The muscle a strand belongs to (``"LR_GLS"`` -> ``"LR"``; a binocular name's eye prefix is dropped)."""
+    parts = name.split("_")
+    return parts[1] if parts[0] in EYES and len(parts) > 1 and parts[1] in MUSCLES else parts[0]
+
+
+def strand_compartment(name: str) -> str | None:
+    """The compartment of a compartment strand (``"LR_GLS"`` -> ``"superior"``), else None."""
+    layer = name.split("_")[-1]
+    for c, x in COMPARTMENT_SUFFIX.items():
+        if layer in (f"GL{x}", f"OL{x}"):
+            return c
+    return None
 
 
 def variant_muscles(variant: str) -> tuple[str, ...]:
@@ -73,6 +102,12 @@ def variant_muscles(variant: str) -> tuple[str, ...]:
     if variant not in VARIANTS:
         raise ValueError(f"variant = {variant!r}; allowed: {', '.join(repr(v) for v in VARIANTS)}")
     return VARIANTS[variant]
+
+
+def variant_compartments(variant: str) -> tuple[str, ...]:
+    """The recti of a plant variant split into superior and inferior compartments (``VARIANT_COMPARTMENTS``)."""
+    variant_muscles(variant)
+    return VARIANT_COMPARTMENTS[variant]
 
 
 STRANDS = strand_names(LAYERED_MUSCLES)
@@ -100,10 +135,10 @@ def check_side(side: str) -> str:
     return side
 
 
-def binocular_strand_names(layered: tuple[str, ...] = LAYERED_MUSCLES) -> tuple[str, ...]:
+def binocular_strand_names(layered: tuple[str, ...] = LAYERED_MUSCLES, compartmented: tuple[str, ...] = ()) -> tuple[str, ...]:
     """The strands of the binocular plant: :func:`strand_names` of each eye, prefixed with the eye's
     letter, all of the right eye (``R_``) then all of the left (``L_``)."""
-    return tuple(f"{e}_{n}" for e in EYES for n in strand_names(layered))
+    return tuple(f"{e}_{n}" for e in EYES for n in strand_names(layered, compartmented))
 
 SUSPENSION_KINDS = (
     "outer_anterior_superior",
@@ -169,6 +204,7 @@ class StrandSpec:
     passive_slack_length: float  # m, MTU length where the passive force starts
     passive_k2: float  # N/m^2, passive force = k2 * (L - slack)^2 above slack
     damping: float = 0.0  # N s/m, viscous force = damping * lengthening rate
+    compartment: str | None = None  # "superior" or "inferior" for a compartment strand
 
 
 @dataclass(frozen=True)
@@ -199,10 +235,11 @@ class PlantModel:
     variant: str = DEFAULT_VARIANT
     layered: tuple[str, ...] = LAYERED_MUSCLES  # the bilaminar recti, on moving pulley tubes
     side: str = "right"  # the eye (SIDES): "left" is the parameter file's geometry mirrored
+    compartmented: tuple[str, ...] = ()  # the recti split into superior and inferior compartments
 
     @property
     def strand_names(self) -> tuple[str, ...]:
-        return strand_names(self.layered)
+        return strand_names(self.layered, self.compartmented)
 
     def to_xml(self) -> str:
         return self.spec.to_xml()
@@ -314,6 +351,7 @@ class _Build:
     suspensions: list = field(default_factory=list)
     frames: dict = field(default_factory=dict)
     side: str = "right"
+    compartmented: tuple[str, ...] = ()  # the recti built with superior and inferior compartments
 
     @property
     def nasal(self) -> float:
@@ -375,7 +413,7 @@ def _add_globe(spec: mujoco.MjSpec, p: PlantParams) -> mujoco.MjsBody:
 
 
 def _add_strand(b: _Build, name: str, muscle: str, layer: str, path: list, max_force: float, l_opt: float,
-                l_ts: float, vmax: float) -> None:
+                l_ts: float, vmax: float, compartment: str | None = None) -> None:
     """One contractile strand: tendon path, Hill muscle actuator, passive spring and viscosity."""
     p, spec = b.p, b.spec
     curves, act_p = p["muscle_curves"], p["activation"]
@@ -421,7 +459,7 @@ def _add_strand(b: _Build, name: str, muscle: str, layer: str, path: list, max_f
     act.lengthrange = [l_ts + 0.5 * l_opt, l_ts + 1.5 * l_opt]
     act.ctrllimited = True
     act.ctrlrange = [0.0, 1.0]
-    b.strands.append(StrandSpec(name, muscle, layer, max_force, l_opt, l_ts, vmax, slack, k2, damping))
+    b.strands.append(StrandSpec(name, muscle, layer, max_force, l_opt, l_ts, vmax, slack, k2, damping, compartment))
 
 
 def _add_side_site(b: _Build, name: str, a: np.ndarray, c: np.ndarray) -> None:
@@ -590,11 +628,51 @@ def _add_layered_muscle(b: _Build, m: str) -> None:
         ("site", f"{m}_insertion"),
     ]
     ol_fraction = b.p["layers"]["vertical_rectus_ol_fraction" if m in VERTICAL_RECTI else "ol_force_fraction"].si
-    _add_strand(b, f"{m}_GL", m, "GL", gl_path, (1 - ol_fraction) * F, l_opt, l_ts, vmax)
     rad = b.p.pulleys[m]["radius"].si
     ol_insert = tf.to_world(tf.local(0, 0, rad))
     ol_lopt = np.linalg.norm(ol_insert - origin) / b.p["layers"]["ol_primary_length"].si
-    _add_strand(b, f"{m}_OL", m, "OL", [("site", f"{m}_origin"), ("site", f"{m}_pulley")], ol_fraction * F, ol_lopt, 0.0, vmax)
+    ol_path = [("site", f"{m}_origin"), ("site", f"{m}_pulley")]
+    if m not in b.compartmented:
+        _add_strand(b, f"{m}_GL", m, "GL", gl_path, (1 - ol_fraction) * F, l_opt, l_ts, vmax)
+        _add_strand(b, f"{m}_OL", m, "OL", ol_path, ol_fraction * F, ol_lopt, 0.0, vmax)
+        return
+    shares = _compartment_shares(b, m)
+    for (gl, ol), (compartment, share), site in zip(layer_pairs(m, b.compartmented), shares.items(),
+                                                    _add_compartment_insertions(b, m, pulley, insertion)):
+        _add_strand(b, gl, m, "GL", gl_path[:-1] + [("site", site)], share * (1 - ol_fraction) * F, l_opt, l_ts,
+                    vmax, compartment)
+        _add_strand(b, ol, m, "OL", ol_path, share * ol_fraction * F, ol_lopt, 0.0, vmax, compartment)
+
+
+def _compartment_shares(b: _Build, m: str) -> dict[str, float]:
+    """Each compartment's share of a compartmented rectus's force (``[compartments.<M>]``), superior first."""
+    if m not in b.p.groups["compartments"]:
+        raise ValueError(f"the compartment variant needs a [compartments.{m}] table (superior_fraction, "
+                         f"insertion_width) in the parameter file {b.p.origin}; the packaged default has one")
+    f = b.p.groups["compartments"][m]["superior_fraction"].si
+    return dict(zip(COMPARTMENTS, (f, 1.0 - f)))
+
+
+def _add_compartment_insertions(b: _Build, m: str, pulley: np.ndarray, insertion: np.ndarray) -> list[str]:
+    """The scleral insertion of each compartment of a compartmented rectus: the centre of its half of
+    the insertion, a quarter of ``insertion_width`` along the sphere from the muscle's insertion point,
+    on the great circle through it perpendicular to the muscle's line of action (the limbus-parallel
+    insertion line), superior half first. Returns the site names."""
+    r = float(np.linalg.norm(insertion))
+    normal = insertion / r
+    action = pulley - insertion
+    tangent = _unit(action - action.dot(normal) * normal)  # the muscle's pull along the globe
+    across = _unit(np.cross(normal, tangent))  # the insertion line
+    if across[2] < 0:  # superior first
+        across = -across
+    theta = 0.25 * b.p.groups["compartments"][m]["insertion_width"].si / r
+    names = []
+    for compartment, sign in zip(COMPARTMENTS, (1.0, -1.0)):
+        point = r * (np.cos(theta) * normal + sign * np.sin(theta) * across)
+        name = f"{m}_insertion_{compartment}"
+        b.globe.add_site(name=name, pos=list(point), size=[0.0004, 0, 0], rgba=[0.2, 0.2, 0.2, 1])
+        names.append(name)
+    return names
 
 
 def _add_layer_coupling(b: _Build, m: str) -> None:
@@ -694,11 +772,13 @@ def _add_cameras(spec: mujoco.MjSpec) -> None:
     spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
 
 
-def _eye_elements(spec: mujoco.MjSpec, p: PlantParams, layered: tuple[str, ...], side: str) -> _Build:
+def _eye_elements(spec: mujoco.MjSpec, p: PlantParams, layered: tuple[str, ...], side: str,
+                  compartmented: tuple[str, ...] = ()) -> _Build:
     """One eye's elements, built into ``spec`` at the world origin: the globe, the muscles (bilaminar
-    ones on pulley tubes), the layer couplings and the orbital tissue. The monocular plant is this
-    eye alone; the binocular plant composes two of them (:func:`build_binocular_model`)."""
-    b = _Build(spec, p, _add_globe(spec, p), side=side)
+    ones on pulley tubes, ``compartmented`` ones with superior and inferior compartments), the layer
+    couplings and the orbital tissue. The monocular plant is this eye alone; the binocular plant
+    composes two of them (:func:`build_binocular_model`)."""
+    b = _Build(spec, p, _add_globe(spec, p), side=side, compartmented=compartmented)
     for m in MUSCLES:
         (_add_layered_muscle if m in layered else _add_fixed_pulley_muscle)(b, m)
     for m in layered:
@@ -726,22 +806,26 @@ def build_plant_model(params: PlantParams | None = None, variant: str = DEFAULT_
     """Build and compile the plant from a validated parameter set (the default file if None).
 
     ``variant``: ``"horizontal"`` (the default: LR and MR bilaminar on moving pulley tubes, SR and IR
-    on fixed pulleys) or ``"four_recti"`` (all four recti bilaminar; needs ``[pulleys.SR]`` and
-    ``[pulleys.IR]`` in the parameters). ``side``: ``"right"`` (the default, the parameter file's
+    on fixed pulleys), ``"four_recti"`` (all four recti bilaminar; needs ``[pulleys.SR]`` and
+    ``[pulleys.IR]`` in the parameters) or ``"lr_compartments"`` (the default plant with the LR split
+    transversely into a superior and an inferior compartment, each with its own GL and OL strand:
+    ``LR_GLS, LR_OLS, LR_GLI, LR_OLI``, 10 strands; needs ``[compartments.LR]``). ``side``: ``"right"`` (the default, the parameter file's
     eye) or ``"left"``, its mirror image (:data:`SIDES`)."""
     p = params if params is not None else load_params()
     check_side(side)
     layered = _check_variant(p, variant)
+    compartmented = variant_compartments(variant)
     spec = _new_spec(p)
-    b = _eye_elements(spec, p, layered, side)
+    b = _eye_elements(spec, p, layered, side, compartmented)
     _add_cameras(spec)
     _add_readout_sensors(spec, [s.name for s in b.strands], layered)
     model = spec.compile()
     if _set_coupling_rest_lengths(spec, model, p, layered):
         model = spec.compile()
     # actuators follow creation order: MUSCLES order with GL before OL = strand_names order
-    _check_actuator_order(model, strand_names(layered))
-    return PlantModel(spec, model, p, tuple(b.strands), tuple(b.suspensions), b.frames, variant, layered, side)
+    _check_actuator_order(model, strand_names(layered, compartmented))
+    return PlantModel(spec, model, p, tuple(b.strands), tuple(b.suspensions), b.frames, variant, layered, side,
+                      compartmented)
 
 
 # ------------------------------------------------------------------------------ two eyes
@@ -758,10 +842,11 @@ class BinocularPlantModel:
     eye_position: dict[str, np.ndarray]  # m, head frame: each globe centre
     variant: str = DEFAULT_VARIANT
     layered: tuple[str, ...] = LAYERED_MUSCLES
+    compartmented: tuple[str, ...] = ()
 
     @property
     def strand_names(self) -> tuple[str, ...]:
-        return binocular_strand_names(self.layered)
+        return binocular_strand_names(self.layered, self.compartmented)
 
     def to_xml(self) -> str:
         return self.spec.to_xml()
@@ -805,6 +890,7 @@ def build_binocular_model(params: PlantParams | None = None, variant: str = DEFA
     p = params if params is not None else load_params()
     eye_params = dict(eye_params or {})
     layered = _check_variant(p, variant)
+    compartmented = variant_compartments(variant)
     ipd = interocular_distance(p)
     head = _new_spec(p)
     head.modelname = "oculomotor_plant_binocular"
@@ -826,6 +912,6 @@ def build_binocular_model(params: PlantParams | None = None, variant: str = DEFA
     model = head.compile()
     offset = 0
     for eye in EYES:  # each eye's actuators in its own order: its strands first, then its tissue actuators
-        _check_actuator_order(model, tuple(f"{eye}_{n}" for n in strand_names(layered)), offset)
+        _check_actuator_order(model, tuple(f"{eye}_{n}" for n in strand_names(layered, compartmented)), offset)
         offset += eyes[eye].model.nu
-    return BinocularPlantModel(head, model, p, eyes, positions, variant, layered)
+    return BinocularPlantModel(head, model, p, eyes, positions, variant, layered, compartmented)

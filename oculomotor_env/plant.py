@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from oculomotor_env import kinematics as kin
-from oculomotor_env.model import STRANDS, SUSPENSIONS, PlantModel, build_plant_model, suspension_names
+from oculomotor_env.model import STRANDS, SUSPENSIONS, PlantModel, build_plant_model, layer_pairs, suspension_names
 from oculomotor_env.conditions import apply_palsies, resolve_conditions, surgery_overrides
 from oculomotor_env.params import DEFAULT_VARIANT, MUSCLES, PlantParams, load_params
 from oculomotor_env.units import GF
@@ -111,6 +111,10 @@ class Plant:
     variant:
         ``"horizontal"`` (default): LR and MR bilaminar on moving pulley tubes, SR and IR on fixed
         pulleys. ``"four_recti"``: SR and IR bilaminar too, each with its own tube (12 strands).
+        ``"lr_compartments"``: the default plant with the LR split into a superior and an inferior
+        compartment, each with its own GL and OL strand and innervation (10 strands: LR_GLS, LR_OLS,
+        LR_GLI, LR_OLI, MR_GL, ...); a compartmental palsy is a :class:`~oculomotor_env.conditions.Condition`
+        with ``compartment="superior"`` (or ``"inferior"``).
     side:
         ``"right"`` (default): the parameter file's eye. ``"left"``: its mirror image across the head's
         mid-sagittal plane (nasal and temporal swapped), at the same origin. Angles stay in the head
@@ -195,8 +199,12 @@ class Plant:
         self._insertion_site = np.array([m.site(f"{mu}_insertion").id for mu in MUSCLES])
         self._layered_insertion = [MUSCLES.index(mu) for mu in self.layered]
         self._tube_body = np.array([m.body(f"{mu}_tube").id for mu in self.layered])
-        # insertion_tension_g: each muscle's strand at the sclera (a bilaminar one's GL)
-        self._insertion_strand = [self.strand_names.index(f"{mu}_GL" if mu in self.layered else mu) for mu in MUSCLES]
+        # insertion_tension_g: each muscle's strand at the sclera (a bilaminar one's GL; a compartmented
+        # one's first GL, the other compartments' GLs added as (row, strand) pairs)
+        comp = self.plant_model.compartmented
+        gls = {mu: [self.strand_names.index(gl) for gl, _ in layer_pairs(mu, comp)] for mu in self.layered}
+        self._insertion_strand = [gls[mu][0] if mu in gls else self.strand_names.index(mu) for mu in MUSCLES]
+        self._insertion_extra = [(MUSCLES.index(mu), j) for mu, ids in gls.items() for j in ids[1:]]
         self._coupled_rows = [MUSCLES.index(mu) for mu in self.layered]
         self._globe_body = m.body("globe").id
         act_adr = np.array([m.actuator_actadr[i] for i in range(self.n_strands)])
@@ -479,7 +487,10 @@ class Plant:
     def insertion_tension_g(self) -> np.ndarray:
         """Tension at the scleral insertion of LR, MR, SR, IR, SO, IO, grams-force: the GL's tension
         plus the layer coupling's for the bilaminar recti (rigid tendons), the strand's for the others."""
-        out = self.tension_g[self._insertion_strand]
+        tension = self.tension_g
+        out = tension[self._insertion_strand]
+        for row, j in self._insertion_extra:  # a compartmented rectus: its other compartments' GLs
+            out[row] += tension[j]
         out[self._coupled_rows] += self.coupling_tension_g
         return out
 

@@ -213,7 +213,8 @@ def test_an_eye_state_round_trips_through_its_monocular_plant(plant):
 
 def test_the_kept_0_4_parameter_file_is_the_default_plant():
     """plant_v0_4_0.toml (kept byte for byte, so records that hash it still name it) compiles to the
-    default monocular model: the packaged default differs from it only by the binocular [head] table."""
+    default monocular model: the packaged default differs from it only by the binocular [head] table and the
+    compartment variant's [compartments.LR]."""
     from oculomotor_env.model import build_plant_model
     from oculomotor_env.params import default_params_path
 

@@ -226,3 +226,88 @@ def test_the_clinic_page_summarises_the_committed_dynamics():
     for name in DOC_CONDITIONS:
         for w in ("qp", "ppo"):
             assert (ROOT / "docs" / "clinic" / name / f"dynamics_{w}" / "report.md").exists(), (name, w)
+
+
+# ------------------------------------------------------------------ the compartment variant
+def test_the_compartment_variant_splits_the_lr_into_two_independent_halves():
+    """lr_compartments: LR_GLS, LR_OLS, LR_GLI, LR_OLI whose forces add up to the LR's layers; the
+    compartments insert half an insertion width apart on the globe, the superior one elevating, the
+    inferior one depressing; at rest the LR's insertional force is the default plant's within 0.1 g."""
+    from oculomotor_env.params import load_params
+
+    p, d = Plant(variant="lr_compartments"), Plant()
+    assert p.strand_names[:4] == ("LR_GLS", "LR_OLS", "LR_GLI", "LR_OLI") and p.strand_names[4:] == d.strand_names[2:]
+    force = {s.name: s.max_force for s in p.plant_model.strands}
+    base = {s.name: s.max_force for s in d.plant_model.strands}
+    assert force["LR_GLS"] + force["LR_GLI"] == pytest.approx(base["LR_GL"])
+    assert force["LR_OLS"] + force["LR_OLI"] == pytest.approx(base["LR_OL"])
+    m = p.model
+    a, b = (m.site(f"LR_insertion_{c}").pos for c in ("superior", "inferior"))
+    r = np.linalg.norm(a)
+    width = load_params()["compartments"]["LR"]["insertion_width"].si
+    assert r * math.acos(np.dot(a, b) / r**2) == pytest.approx(0.5 * width, rel=1e-6) and a[2] > 0 > b[2]
+    arms = p.moment_arms_mm()  # -y is elevation
+    assert arms[0, 1] < 0 < arms[2, 1] and arms[0, 2] < 0 and arms[2, 2] < 0  # both abduct
+    p.reset(), d.reset()
+    assert p.insertion_tension_g[0] == pytest.approx(d.insertion_tension_g[0], abs=0.1)
+
+
+def test_a_compartmental_palsy_silences_its_compartment_only():
+    healthy = Plant(variant="lr_compartments")
+    sc = Plant(variant="lr_compartments", condition="lr_superior_compartment_palsy")
+    whole = Plant(variant="lr_compartments", condition="abducens_palsy_partial")
+    gh, gs, gw = (x.model.actuator_gainprm[: healthy.n_strands, 2] for x in (healthy, sc, whole))
+    for i, name in enumerate(healthy.strand_names):
+        assert gs[i] == (0.0 if name in ("LR_GLS", "LR_OLS") else gh[i]), name
+        assert gw[i] == pytest.approx(0.5 * gh[i] if name.startswith("LR_") else gh[i]), name
+    with pytest.raises(ValueError, match="does not split into compartments; use variant='lr_compartments'"):
+        Plant(condition="lr_superior_compartment_palsy")
+    with pytest.raises(ValueError, match="compartment = 'middle'; allowed: superior, inferior"):
+        Condition("x", ("LR",), 0.0, compartment="middle")
+
+
+def test_the_loader_and_the_parameter_file_refuse_a_bad_compartment(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("[conditions.x]\ndescription = 'd'\nmuscles = ['LR']\ncompartment = 'middle'\n"
+                 "force_gain = { value = 0.0, unit = '1', status = 'estimate', source = 's' }\n")
+    with pytest.raises(ParameterError, match=r"bad.toml: \[conditions.x\]: condition 'x': compartment = 'middle'"):
+        load_conditions(f)
+    with pytest.raises(ParameterError, match=r"compartments.LR.superior_fraction = 1.2 is invalid"):
+        load_params().with_overrides({"compartments.LR.superior_fraction": 1.2})
+
+
+def test_the_qp_keeps_each_compartments_ol_above_its_gl():
+    """The paper's OL >= GL + 0.05 in fixation, per compartment, and the target reached (15 deg abduction)."""
+    from agents.qp import QPController
+
+    p = Plant(variant="lr_compartments")
+    ctrl = QPController(p, control_interval=0.01, horizon=0.01, linearization="linear")
+    p.reset(gaze_deg=(15.0, 0.0))
+    ctrl.fixate((15.0, 0.0))
+    for _ in range(150):
+        ctrl.step()
+    u = dict(zip(p.strand_names, p.innervation))
+    assert u["LR_OLS"] - u["LR_GLS"] >= 0.05 - 1e-6 and u["LR_OLI"] - u["LR_GLI"] >= 0.05 - 1e-6
+    assert u["LR_GLS"] > 0.1 and u["LR_GLI"] > 0.1
+    assert abs(p.fick_deg[0] - 15.0) < 0.2
+
+
+def test_the_clinic_page_gives_the_committed_answer_to_the_compartment_question():
+    from oculomotor_env.analysis.clinic.compartmental import format_summary
+
+    page = (ROOT / "docs" / "clinic.md").read_text()
+    block = page.split("<!-- clinic-compartmental:start -->\n")[1].split("\n<!-- clinic-compartmental:end -->")[0]
+    assert block == format_summary(ROOT / "docs" / "clinic" / "compartmental")
+    for f in ("report.md", "hess.png", "saccades.png"):
+        assert (ROOT / "docs" / "clinic" / "compartmental" / f).exists(), f
+
+
+@pytest.mark.slow
+def test_a_compartmental_palsy_and_its_match_in_primary_position():
+    """In primary position the QP holds the LR with its OLs alone, in equal parts, so silencing the
+    superior compartment removes what a whole-LR gain of 1 - superior_fraction removes: the matched gain."""
+    from oculomotor_env.analysis.clinic.compartmental import _compartment_palsy, matched_gain, static_deviation
+
+    eso = static_deviation(_compartment_palsy(), (0.0, 0.0))["eso_deg"]
+    assert 0.05 < eso < 1.0
+    assert matched_gain(eso, (0.0, 0.0)) == pytest.approx(0.5, abs=0.01)

@@ -80,7 +80,9 @@ SPEC_SECTIONS = {
     a Gaussian policy centred at 0 starts near zero effort). Values
     outside the box are clipped; a wrong shape or NaN/inf raises ``ValueError``. With
     ``variant="four_recti"`` the shape is (10,): SR and IR split like LR and MR (SR_GL, SR_OL,
-    IR_GL, IR_OL in place of SR, IR; ``plant.strand_names`` gives the order).
+    IR_GL, IR_OL in place of SR, IR; ``plant.strand_names`` gives the order); with
+    ``variant="lr_compartments"`` it is (10,) too: the LR's superior and inferior compartments, each
+    with its GL and OL (LR_GLS, LR_OLS, LR_GLI, LR_OLI in place of LR_GL, LR_OL).
 
     | index | strand | meaning |
     |---|---|---|
@@ -120,7 +122,7 @@ SPEC_SECTIONS["common_arguments"] = "\n    ".join("""| action_mode | str | "unit
 | motor_noise | float | 0.0 | signal-dependent noise on the innervation, in [0, 1]: the plant receives clip(u + motor_noise * u * N(0, 1), 0, 1) per strand and control step (standard deviation proportional to the innervation, Harris & Wolpert 1998), drawn from the env's ``np_random``; the reward's effort term and ``info["innervation"]`` are the commanded u, ``info["innervation_applied"]`` (present only when > 0) what reached the plant; 0: no draws, today's behaviour bit for bit |
 | params | str or None | None | plant parameter TOML (None: the packaged default) |
 | plant_overrides | dict or None | None | ``{"dotted.path": value}`` plant parameter replacements in the file's units, validated like the file (e.g. ``{"layers.coupling_stiffness": 0.0}``, range [0, 100] gf/mm) |
-| variant | str | "horizontal" | the plant: "horizontal" (LR and MR bilaminar, 8 innervations) or "four_recti" (SR and IR bilaminar too: 10 innervations LR_GL, LR_OL, MR_GL, MR_OL, SR_GL, SR_OL, IR_GL, IR_OL, SO, IO; the observation's activation, strand and pulley entries grow to 10, 10, 10 and 12) |
+| variant | str | "horizontal" | the plant: "horizontal" (LR and MR bilaminar, 8 innervations), "four_recti" (SR and IR bilaminar too: 10 innervations LR_GL, LR_OL, MR_GL, MR_OL, SR_GL, SR_OL, IR_GL, IR_OL, SO, IO; the observation's activation, strand and pulley entries grow to 10, 10, 10 and 12) or "lr_compartments" (the LR in superior and inferior compartments: 10 innervations LR_GLS, LR_OLS, LR_GLI, LR_OLI, MR_GL, MR_OL, SR, IR, SO, IO; activation and strand entries grow to 10) |
 | condition | str, list or None | None | a palsy or a surgery: a name from oculomotor_env/params/conditions.toml ("abducens_palsy_complete", "mr_recession_6mm", ...), a Condition or Surgery of oculomotor_env.conditions, or a list of them; None: healthy |
 | render_mode | str or None | None | "rgb_array", or "human" where a display is available |
 | width | int | 480 | frame width (px) |

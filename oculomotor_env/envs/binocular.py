@@ -109,7 +109,7 @@ _SPEC = {
 | hold_radius_deg | float | 1.0 | gaze error below which an eye's speed is penalised (deg) |
 | params | str or None | None | plant parameter TOML (None: the packaged default; it needs [head] interocular_distance) |
 | plant_overrides | dict or None | None | ``{"dotted.path": value}`` plant parameter replacements, e.g. ``{"head.interocular_distance": 60.0}`` (range [45, 80] mm) |
-| variant | str | "horizontal" | "horizontal" (16 innervations) or "four_recti" (20) |
+| variant | str | "horizontal" | "horizontal" (16 innervations), "four_recti" (20) or "lr_compartments" (20: each LR in two compartments) |
 | condition | dict or None | None | a palsy or a surgery per eye, {"R": ..., "L": ...}, each as the monocular envs' condition; None: healthy |
 | render_mode | str or None | None | "rgb_array" (offscreen; EGL on a headless Linux) or None |
 | width | int | 640 | rendered image width (px) |

@@ -31,6 +31,9 @@ __all__ = [
     "LAYERED_MUSCLES",
     "PULLEY_MUSCLES",
     "VARIANTS",
+    "VARIANT_COMPARTMENTS",
+    "COMPARTMENTS",
+    "COMPARTMENT_MUSCLES",
     "DEFAULT_VARIANT",
 ]
 
@@ -40,9 +43,17 @@ LAYERED_MUSCLES = ("LR", "MR")
 PULLEY_MUSCLES = ("LR", "MR", "SR", "IR")
 """The recti that may have a pulley-tube table ``[pulleys.<M>]``: LR and MR always, SR and IR for
 the ``four_recti`` variant."""
-VARIANTS = {"horizontal": LAYERED_MUSCLES, "four_recti": PULLEY_MUSCLES}
+VARIANTS = {"horizontal": LAYERED_MUSCLES, "four_recti": PULLEY_MUSCLES, "lr_compartments": LAYERED_MUSCLES}
 """Plant variants: the recti built bilaminar (OL on a moving pulley tube, GL through it). The
 others (and SO, IO) pass fixed pulleys."""
+COMPARTMENT_MUSCLES = ("LR", "MR")
+"""The recti whose intramuscular nerve divides into a superior and an inferior compartment (da Silva
+Costa et al. 2011): the ones that may have a ``[compartments.<M>]`` table."""
+COMPARTMENTS = ("superior", "inferior")
+"""A compartmented rectus's transverse halves, in strand order (strand suffix S, I)."""
+VARIANT_COMPARTMENTS = {"horizontal": (), "four_recti": (), "lr_compartments": ("LR",)}
+"""The recti of each variant that are split transversely into superior and inferior compartments,
+each with its own GL and OL strand (and innervation): ``lr_compartments``, the LR."""
 DEFAULT_VARIANT = "horizontal"
 STATUSES = ("read", "read-secondary", "derived", "estimate", "fitted", "model-output")
 
@@ -170,9 +181,16 @@ _PULLEY_SCHEMA = {
 _TETHER_SCHEMA = {
     "sideways_stiffness": _Spec("gf/mm", **_NONNEG, hi=1000.0),
 }
+_COMPARTMENT_SCHEMA = {
+    # the superior compartment's share of the muscle's force (each layer); the inferior has the rest
+    "superior_fraction": _Spec("-", lo=0.05, hi=0.95),
+    # the insertion's width along the limbus; each compartment inserts at the centre of its half
+    "insertion_width": _Spec("mm", **_POS, hi=20.0),
+}
 _GROUPS = {"muscles": (MUSCLES, _MUSCLE_SCHEMA), "pulleys": (PULLEY_MUSCLES, _PULLEY_SCHEMA),
-           "tethers": (PULLEY_MUSCLES, _TETHER_SCHEMA)}
-_REQUIRED = {"muscles": MUSCLES, "pulleys": LAYERED_MUSCLES, "tethers": ()}  # SR/IR tubes, tethers: optional
+           "tethers": (PULLEY_MUSCLES, _TETHER_SCHEMA), "compartments": (COMPARTMENT_MUSCLES, _COMPARTMENT_SCHEMA)}
+_REQUIRED = {"muscles": MUSCLES, "pulleys": LAYERED_MUSCLES, "tethers": (),  # SR/IR tubes, tethers: optional
+             "compartments": ()}  # only the compartment variant needs one
 
 
 class ParameterError(ValueError):

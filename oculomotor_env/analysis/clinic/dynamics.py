@@ -52,16 +52,20 @@ def _one_saccade(env, pol, start, target) -> dict:
     axis = 0 if start[0] != target[0] else 1
     goal = float(target[axis])
     gaze, speed, done = [float(info["gaze_deg"][axis])], [0.0], False
+    across = [float(info["gaze_deg"][1 - axis])]  # the other component: a palsy of an oblique puller bends the path
     while not done:
         obs, _, term, trunc, info = env.step(pol.predict(obs, deterministic=True)[0])
         gaze.append(float(info["gaze_deg"][axis]))
+        across.append(float(info["gaze_deg"][1 - axis]))
         speed.append(float(info["eye_speed_deg_s"]))
         done = term or trunc
-    g, s = np.array(gaze), np.array(speed)
+    g, s, x = np.array(gaze), np.array(speed), np.array(across)
     fast = np.flatnonzero(s >= SPEED_DEG_S)
     dt = env.unwrapped.control_interval
     base = {"start_deg": list(start), "target_deg": list(target), "peak_velocity_deg_s": float(s.max()),
-            "endpoint_error_deg": float(goal - g[-1]), "reached": bool(abs(goal - g[-1]) <= 1.0)}
+            "endpoint_error_deg": float(goal - g[-1]), "reached": bool(abs(goal - g[-1]) <= 1.0),
+            "across_deviation_deg": float(x[np.argmax(np.abs(x - x[0]))] - x[0]),
+            "trace": {"dt_s": float(dt), "along_deg": g.tolist(), "across_deg": x.tolist()}}
     if fast.size == 0:
         return {**base, "duration_ms": 0.0, "drift_deg": float("nan")}
     end = int(fast[-1]) + 1
@@ -69,10 +73,12 @@ def _one_saccade(env, pol, start, target) -> dict:
             "drift_deg": float(g[-1] - g[min(end, len(g) - 1)])}
 
 
-def saccade_dynamics(condition=None, policy: str = "qp", amplitudes=AMPLITUDES_DEG, vertical: bool | None = None) -> dict:
+def saccade_dynamics(condition=None, policy: str = "qp", amplitudes=AMPLITUDES_DEG, vertical: bool | None = None,
+                     env_kwargs=None) -> dict:
     """Abducting and adducting saccades (module docstring) on Saccade-v0 with ``condition``; with
     ``vertical`` (default: for the QP, and for an agent trained with ``directions="2d"``) also upward and
-    downward ones centred on primary position."""
+    downward ones centred on primary position. ``env_kwargs``: more of the env's arguments (the QP's
+    plant: ``variant``, ``plant_overrides``)."""
     import gymnasium as gym
 
     import oculomotor_env  # noqa: F401
@@ -83,6 +89,7 @@ def saccade_dynamics(condition=None, policy: str = "qp", amplitudes=AMPLITUDES_D
 
         kwargs = dict(load_policy(policy).env_kwargs)
         kwargs.pop("condition", None)  # an agent fine-tuned on a condition runs here on both plants, as the others
+    kwargs.update(env_kwargs or {})
     if vertical is None:
         vertical = policy == "qp" or kwargs.get("directions") == "2d"
     env = gym.make("Oculomotor/Saccade-v0", **kwargs, condition=condition)

@@ -59,12 +59,12 @@ def prism_dioptres(deg: float) -> float:
 class _Eye:
     """One eye: a conditioned plant, its healthy twin, and the healthy controller's innervation for a command."""
 
-    def __init__(self, eye: str, condition, params=None):
+    def __init__(self, eye: str, condition, params=None, variant: str = "horizontal", overrides=None):
         from oculomotor_env.plant import Plant
 
         self.eye, self.side = eye, SIDE[eye]
-        self.plant = Plant(params, side=self.side, condition=condition)
-        self.healthy = Plant(params, side=self.side)
+        self.plant = Plant(params, overrides, variant=variant, side=self.side, condition=condition)
+        self.healthy = Plant(params, overrides, variant=variant, side=self.side)
         self._u: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, float]] = {}
         self.evaluations = 0
 
@@ -133,9 +133,11 @@ class HessChart(dict):
     """The result of :func:`hess_chart` (a dict: JSON-ready)."""
 
 
-def hess_chart(condition=None, eye: str = "R", positions=POSITIONS_9, params=None, progress=None) -> HessChart:
+def hess_chart(condition=None, eye: str = "R", positions=POSITIONS_9, params=None, progress=None,
+               variant: str = "horizontal", overrides=None, fixing_eyes=EYES) -> HessChart:
     """Both eyes' deviations (module docstring) with ``condition`` applied to ``eye`` ("R" or "L"),
-    each eye fixing in turn, at ``positions`` ((h, v) deg)."""
+    each eye of ``fixing_eyes`` fixing in turn, at ``positions`` ((h, v) deg), on plant ``variant``
+    (``overrides``: the plant's parameter overrides, both eyes)."""
     from oculomotor_env.conditions import describe, resolve_conditions
 
     if eye not in EYES:
@@ -145,9 +147,9 @@ def hess_chart(condition=None, eye: str = "R", positions=POSITIONS_9, params=Non
     bad = [p for p in pos if max(abs(p[0]), abs(p[1])) > 30.0]
     if not pos or bad:
         raise ValueError(f"positions {bad or pos!r}; need one or more (h, v) within +/-30 deg")
-    eyes = {e: _Eye(e, items if e == eye else None, params) for e in EYES}
+    eyes = {e: _Eye(e, items if e == eye else None, params, variant, overrides) for e in EYES}
     charts = {}
-    for fixing in EYES:
+    for fixing in fixing_eyes:
         other = "L" if fixing == "R" else "R"
         rows = []
         for t in pos:
@@ -160,7 +162,7 @@ def hess_chart(condition=None, eye: str = "R", positions=POSITIONS_9, params=Non
             if progress is not None:
                 progress(f"{fixing} fixing {t}")
         charts[f"{fixing}_fixing"] = {"non_fixing_eye": other, "rows": rows}
-    return HessChart({"condition": describe(items), "eye": eye, "conditions": [c.name for c in items],
+    return HessChart({"condition": describe(items), "eye": eye, "conditions": [c.name for c in items], "variant": variant,
                       "hold_s": HOLD_S, "positions_deg": [list(p) for p in pos], "charts": charts})
 
 
