@@ -301,3 +301,34 @@ def test_a_trial_records_its_plant_and_the_report_names_it():
     old = plant_line([{"plant": None, "code": {"commit": "0123456789abcdef"}}])
     assert "not recorded" in old and "0123456789ab" in old
     assert store.trial_plant({"env_id": "Oculomotor/NoSuchEnv-v0"}) is None
+
+
+def test_the_report_shows_from_git_that_each_cells_plan_precedes_its_trials(tmp_path):
+    import subprocess
+
+    from oculomotor_env.analysis.study.cells import plan_precedence, precedence_section
+
+    import os
+
+    def git(*a, when="2026-01-02T00:00:00"):
+        subprocess.run(["git", *a], cwd=tmp_path, check=True, capture_output=True,
+                       env={**os.environ, "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
+                            "GIT_COMMITTER_EMAIL": "t@t", "GIT_COMMITTER_DATE": when, "GIT_AUTHOR_DATE": when})
+
+    git("init", "-q")
+    cfg = tmp_path / "study.yaml"
+    cfg.write_text("cells:\n  a: {}\n")
+    git("add", "study.yaml"), git("commit", "-qm", "plan", when="2026-01-01T00:00:00")
+    (tmp_path / "store" / "a_seed0").mkdir(parents=True)
+    (tmp_path / "store" / "a_seed0" / "meta.json").write_text("{}")
+    (tmp_path / "store" / "b_seed0").mkdir(parents=True)
+    (tmp_path / "store" / "b_seed0" / "meta.json").write_text("{}")
+    git("add", "store"), git("commit", "-qm", "trials")
+    cfg.write_text("cells:\n  a: {}\n  b: {}\n")  # b declared after its trial: the table says so
+    git("add", "study.yaml"), git("commit", "-qm", "amend", when="2026-01-03T00:00:00")
+    rows = plan_precedence(cfg, {"store": str(tmp_path / "store"), "cells": {"a": {}, "b": {}}})
+    by = {r["cell"]: r for r in rows}
+    assert by["a"]["precedes"] is True and by["b"]["precedes"] is False
+    text = "\n".join(precedence_section(rows))
+    assert "| a |" in text and "**no**" in text
+    assert plan_precedence(cfg, {"store": None, "cells": {}}) is None

@@ -450,6 +450,58 @@ def plant_line(stored: list[dict]) -> str:
             + ", ".join(c[:12] for c in commits) + ", whose `oculomotor_env/params/plant_default.toml` is their plant.")
 
 
+def _git_lines(cwd: Path, *args: str) -> list[str]:
+    import subprocess
+
+    try:
+        r = subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return []
+    return r.stdout.splitlines() if r.returncode == 0 else []
+
+
+def plan_precedence(config_path: str | Path, spec: dict) -> list[dict] | None:
+    """From git: per cell, the first commit of the config that declares it and the first commit of
+    any of its trials (the store's ``meta.json`` files), and whether the plan came first. None outside
+    a git checkout or without a store."""
+    if not spec.get("store"):
+        return None
+    cfg = Path(config_path).resolve()
+    root = cfg.parent
+    if not _git_lines(root, "rev-parse", "--show-toplevel"):
+        return None
+    rows = []
+    for cell in spec["cells"]:
+        declared = _git_lines(root, "log", "--reverse", "--format=%h %cI", "-S", f"  {cell}:", "--", cfg.name)
+        first_trial = None
+        store = Path(spec["store"])
+        for d in sorted(store.glob(f"{cell}_seed*")) if store.exists() else []:
+            added = _git_lines(root, "log", "--diff-filter=A", "--format=%h %cI", "--", str((d / "meta.json").resolve()))
+            if added:
+                h, t = added[-1].split()
+                if first_trial is None or t < first_trial[1]:
+                    first_trial = (h, t)
+        plan = tuple(declared[0].split()) if declared else None
+        rows.append({"cell": cell, "plan": plan, "first_trial": first_trial,
+                     "precedes": None if plan is None or first_trial is None else plan[1] < first_trial[1]})
+    return rows
+
+
+def precedence_section(rows: list[dict] | None) -> list[str]:
+    if not rows:
+        return []
+    L = ["## The plan before the trials (from git)", "",
+         "For each cell, the first commit of the config that declares it and the first commit of any of its trials "
+         "(commit times, UTC offsets as recorded).", "",
+         "| cell | declared in | first trial committed in | plan first |", "|---|---|---|---|"]
+    for r in rows:
+        plan = f"{r['plan'][0]} ({r['plan'][1]})" if r["plan"] else "—"
+        first = f"{r['first_trial'][0]} ({r['first_trial'][1]})" if r["first_trial"] else "no trial yet"
+        ok = "—" if r["precedes"] is None else ("yes" if r["precedes"] else "**no**")
+        L.append(f"| {r['cell']} | {plan} | {first} | {ok} |")
+    return L + [""]
+
+
 def report(spec: dict, trials: list[dict], res: dict, plan: dict, qp: dict, episodes: int, seed: int,
            config_path: str, links: dict, conclusion: str | None, human: dict) -> str:
     cells = res["cells"]
@@ -468,6 +520,7 @@ def report(spec: dict, trials: list[dict], res: dict, plan: dict, qp: dict, epis
           f"_No conclusion written yet: `{CONCLUSION_FILE}` beside this report holds it once the study is complete._", ""]
     L += ["## Headline numbers", ""] + [f"- {s}" for s in headline(res, plan)] + [""]
     L += primary_section(res.get("primary"), cells, plan)
+    L += precedence_section(plan_precedence(config_path, spec))
     status = {s: sum(t["status"] == s for t in trials) for s in ("counted", "failed", "short", "stale", "missing",
                                                                  "ineligible")}
     L += ["## Design and status", "",
