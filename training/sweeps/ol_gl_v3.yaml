@@ -24,7 +24,8 @@
 #   ppo_effort_0p03   PPO, w_effort 0.03                                         3 seeds 100-102
 #   ppo_effort_0p3    PPO, w_effort 0.3                                          3 seeds 100-102
 #   ppo_effort_1      PPO, w_effort 1.0                                          3 seeds 100-102
-# The effort-weight scan is four levels (0.03, 0.1, 0.3, 1) with the baseline.
+# The effort-weight scan is four levels (0.03, 0.1, 0.3, 1) with the baseline. (Amendment A below adds
+# ppo_effort_3 and sac_effort_3, moves the primary tests to ppo_effort_3 and stops the 0.1 cells early.)
 #
 # Convergence rule instead of a fixed budget (trainer.plateau, training/callbacks.py plateau_reached):
 # an evaluation every 50k steps (20 episodes, the trainer's seeds); a trial ends at the first one where
@@ -60,9 +61,26 @@
 # 1.5M) and 5 SAC at 1M, about 5 h with two trials at a time. Trials are committed to the store as they
 # finish (--commit) and a later session resumes from the store (--resume).
 #
-# Changes after the first run (each with its reason): none yet.
+# Changes after the first run (each with its reason):
+# 1. 2026-12-22, amendment A, committed before any trial of the cells it adds. Read before it: only the
+#    eligibility measures of the 12 finished trials (success, endpoint, effort, antagonist silenced); no
+#    OL or GL measure of any trial was read. Finding: none of the 12 is eligible. Every one is accurate
+#    (success 1.00, endpoint 0.05-0.27 deg) and within 1.5 x the QP's effort, but the antagonist is silenced
+#    in 0.00-0.36 of saccades above 10 deg at w_effort 0.03-0.3 and 0.42-0.48 at 1.0, against >= 0.5.
+#    So the primary cell (ppo_baseline, w_effort 0.1) would have no counted agent and the primary tests no
+#    observation. The shipped agents' recipe, w_effort 3 (agents/pretrained/saccade and saccade_sac,
+#    trained before this study and meeting every eligibility bound: silenced 0.58 and 0.66), is the
+#    efficient baseline this study needs. Changes:
+#    - new cells ppo_effort_3 (PPO, w_effort 3.0, 8 seeds 100-107) and sac_effort_3 (SAC, w_effort 3.0,
+#      5 seeds 100-104);
+#    - the primary tests (the same four, the same Holm correction and alpha) move to ppo_effort_3; the
+#      SAC secondary tests to sac_effort_3; the effort scan gains the level 3;
+#    - to stay within the 10 h budget the w_effort 0.1 cells stop at the trials already finished
+#      (ppo_baseline 100-103, sac_baseline 100-101): they stay in the report as the effort scan's 0.1 level,
+#      counted or not by the same rule. The scan's other levels keep their 3 seeds.
+#    Eligibility, tolerances, measures and the convergence rule are unchanged.
 name: ol_gl_v3
-description: "OL/GL emergence study v3: efficient PPO and SAC learners on the 0.4 plant (5 cells, 22 runs)"
+description: "OL/GL emergence study v3: efficient PPO and SAC learners on the 0.4 plant (7 cells, 28 runs; amendment A added the w_effort 3 cells)"
 algo: ppo
 timesteps: 1500000
 hyperparams: ../configs/ppo.yml
@@ -78,11 +96,13 @@ store: ../../docs/ol_gl_study_v3/trials
 seeds: [100, 101, 102]
 env_kwargs: {task: saccade, w_torsion: 0.0, w_pulley: 0.0}
 cells:
-  ppo_baseline: {seeds: [100, 101, 102, 103, 104, 105, 106, 107]}
-  sac_baseline: {algo: sac, hyperparams: ../configs/sac.yml, timesteps: 1000000, seeds: [100, 101, 102, 103, 104]}
+  ppo_baseline: {seeds: [100, 101, 102, 103]}
+  sac_baseline: {algo: sac, hyperparams: ../configs/sac.yml, timesteps: 1000000, seeds: [100, 101]}
   ppo_effort_0p03: {env_kwargs: {w_effort: 0.03}}
   ppo_effort_0p3: {env_kwargs: {w_effort: 0.3}}
   ppo_effort_1: {env_kwargs: {w_effort: 1.0}}
+  ppo_effort_3: {seeds: [100, 101, 102, 103, 104, 105, 106, 107], env_kwargs: {w_effort: 3.0}}
+  sac_effort_3: {algo: sac, hyperparams: ../configs/sac.yml, timesteps: 1000000, seeds: [100, 101, 102, 103, 104], env_kwargs: {w_effort: 3.0}}
 evaluation: {episodes: 50, seed: 100000}
 study:
   title: "The OL/GL emergence study v3: efficient learners on the 0.4 plant"
@@ -91,12 +111,14 @@ study:
   power: 0.8
   eligibility: {endpoint_max_deg: 0.5, effort_max_qp_ratio: 1.5, antagonist_silenced_min: 0.5}
   primary:
-    cell: ppo_baseline
+    cell: ppo_effort_3
     tests: [rule_LR, rule_MR, field_minus_off_LR, field_minus_off_MR]
     correction: holm
-  effort_scan: [ppo_effort_0p03, ppo_baseline, ppo_effort_0p3, ppo_effort_1]
+  effort_scan: [ppo_effort_0p03, ppo_baseline, ppo_effort_0p3, ppo_effort_1, ppo_effort_3]
   contrasts:
+    - [sac_effort_3, ppo_effort_3]
     - [sac_baseline, ppo_baseline]
-    - [ppo_effort_0p03, ppo_baseline]
-    - [ppo_effort_0p3, ppo_baseline]
-    - [ppo_effort_1, ppo_baseline]
+    - [ppo_effort_0p03, ppo_effort_3]
+    - [ppo_baseline, ppo_effort_3]
+    - [ppo_effort_0p3, ppo_effort_3]
+    - [ppo_effort_1, ppo_effort_3]
