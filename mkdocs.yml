@@ -43,6 +43,8 @@ exclude_docs: |
   *.db
   ol_gl_study_v2/trials/
   ol_gl_study_v2/conclusion.md
+  ol_gl_study_v3/trials/
+  ol_gl_study_v3/conclusion.md
   listing_variant_study/trials/
   listing_variant_study/conclusion.md
 # reached from the Clinical scenarios page's tables, too many for the nav
@@ -87,6 +89,8 @@ nav:
       - "Hess chart: mr_recession_6mm": clinic/mr_recession_6mm/report.md
       - "Hess chart: lr_resection_6mm": clinic/lr_resection_6mm/report.md
       - Bench: benchmark/bench/bench.md
+      - "OL/GL emergence study (v3): efficient learners": ol_gl_study_v3/report.md
+      - "OL/GL study v3: the QP on the agents' reward": ol_gl_study_v3/effort/report.md
       - "OL/GL emergence study (v2)": ol_gl_study_v2/report.md
       - "Listing's law from the plant": listing/report.md
       - "Listing's law under learned control, variant against default": listing_variant_study/report.md

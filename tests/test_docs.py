@@ -80,7 +80,7 @@ def _doc_block_params():
             params.append(pytest.param(name, code, id=name, marks=marks))
     return params
 BLOCKS = {"params", "table1", "fails", "pretrained", "benchmark_saccade", "benchmark_fixation", "bench", "calibration",
-          "headline", "curves", "olgl", "variant"}
+          "headline", "curves", "olgl3", "variant"}
 
 
 def test_generated_blocks_are_current_in_every_file():

@@ -93,7 +93,9 @@ def test_force_capacity_reports_reach_and_falling_capacity_into_the_field(plant)
         assert 0 < e["reached_deg"] <= 46.0 and e["agonist_g"] > 0
 
 
+@pytest.mark.slow
 def test_cli_writes_the_report(tmp_path, capsys):
+    """End to end (about 7 s): the command writes the report; the measures themselves are tested above."""
     from oculomotor_env.cli import main
 
     assert main(["load-sharing", "--out", str(tmp_path), "--variant", "horizontal", "--quiet"]) == 0

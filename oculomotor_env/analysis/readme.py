@@ -48,32 +48,38 @@ def blocks(results: dict | None = None) -> dict[str, str]:
     out["bench"] = _table_lines(BENCHMARK / "bench" / "bench.md", keep_text=True)
     out["calibration"] = _first_table(ROOT / "docs" / "calibration" / "report.md")
     out["headline"] = headline_table(BENCHMARK / "comparison_saccade" / "comparison.md")
-    out["olgl"] = olgl_table(ROOT / "docs" / "ol_gl_study_v2" / "study.json")
+    out["olgl3"] = olgl_v3_table(ROOT / "docs" / "ol_gl_study_v3" / "study.json")
     out["variant"] = _first_table(ROOT / "docs" / "variant" / "report.md")
     return out
 
 
-def olgl_table(path: Path) -> str:
-    """The OL/GL study's answer per cell: counted seeds and OL - GL in fixation (LR, MR), mean [95%
-    interval] and the two-sided p against 0, from ``study.json`` (written by ``oculomotor study``)."""
+def olgl_v3_table(path: Path) -> str:
+    """The third OL/GL study's answer: its primary tests (Holm-corrected) on the primary cell's counted
+    (eligible) agents, then per cell the counted / stored / declared agents and the paper's rule measure
+    (the contracting rectus's OL - GL in fixation in its field of action), from ``study.json``."""
     if not path.exists():
         return f"(missing: {path.relative_to(ROOT)})"
     data = json.loads(path.read_text())
 
     def ci(e):
-        if e.get("mean") is None:
+        if not e or e.get("mean") is None:
             return "n/a"
         return f"{e['mean']:+.3f}" + (f" [{e['lo']:+.3f}, {e['hi']:+.3f}]" if e.get("lo") is not None else "")
 
-    def p(t):
-        return "n/a" if t.get("p") is None else ("< 0.001" if t["p"] < 0.001 else f"{t['p']:.3f}")
+    def p(x):
+        return "n/a" if x is None else ("< 0.001" if x < 0.001 else f"{x:.3f}")
 
-    rows = ["| cell | seeds counted / declared | OL − GL LR, fixation | p | OL − GL MR, fixation | p |",
-            "|---|---|---|---|---|---|"]
+    pr = data.get("primary") or {}
+    rows = [f"Primary tests, `{pr.get('cell')}`'s eligible agents ({pr.get('correction', 'holm').capitalize()}, "
+            f"alpha {pr.get('alpha')}):", "",
+            "| test | n | mean [95% t interval] | p | p (Holm) | significant |", "|---|---|---|---|---|---|"]
+    for r in pr.get("rows", []):
+        rows.append(f"| {r['test']} | {r['n']} | {ci(r['est'])} | {p(r['p'])} | {p(r['p_holm'])} | "
+                    f"{'yes' if r['significant'] else 'no'} |")
+    rows += ["", "| cell | eligible / run | LR, in its field | MR, in its field |", "|---|---|---|---|"]
     for name, c in data["cells"].items():
-        rows.append(f"| {name} | {c['counted']} / {c['declared']} | {ci(c['est']['omg_LR_fixation'])} | "
-                    f"{p(c['tests']['omg_LR_fixation'])} | {ci(c['est']['omg_MR_fixation'])} | "
-                    f"{p(c['tests']['omg_MR_fixation'])} |")
+        rows.append(f"| {name} | {c['counted']} / {c['stored']} | {ci(c['est'].get('rule_omg_LR'))} | "
+                    f"{ci(c['est'].get('rule_omg_MR'))} |")
     return "\n".join(rows)
 
 

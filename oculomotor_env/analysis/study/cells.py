@@ -228,7 +228,9 @@ def classify(trials: list[dict], success_min: float, eligibility: dict | None = 
                 if ratio is None or ratio > el["effort_max_qp_ratio"]:
                     why.append(f"effort {ratio if ratio is None else round(ratio, 2)} x the QP's > {el['effort_max_qp_ratio']}")
             if "antagonist_silenced_min" in el and not (m.get("antagonist_silenced") or 0.0) >= el["antagonist_silenced_min"]:
-                why.append(f"antagonist silenced in {m.get('antagonist_silenced')} of saccades < {el['antagonist_silenced_min']}")
+                sil = m.get("antagonist_silenced")
+                why.append(f"antagonist silenced in {sil if sil is None else round(sil, 2)} of saccades < "
+                           f"{el['antagonist_silenced_min']}")
             t["ineligible"] = why
             t["status"] = "ineligible" if why else "counted"
 
@@ -541,7 +543,7 @@ def report(spec: dict, trials: list[dict], res: dict, plan: dict, qp: dict, epis
           f"trainer `{json.dumps(spec.get('trainer'))}` (cells may override); algorithm {spec['algo']}, "
           f"hyperparameters `{Path(spec['hyperparams']).name if spec.get('hyperparams') else 'default'}`.", "",
           f"**Compute used**: {steps:,} env steps in {train_s / 3600:.2f} h of trainer wall time summed over the "
-          f"trials (two ran at a time on the 2 cores, so the machine's wall time is about half), plus "
+          f"trials (with k trials at a time on the machine, its wall time is about 1/k of that), plus "
           f"{eval_s / 60:.1f} min of final evaluations" + (f"; {steps / train_s:,.0f} env steps/s per trial" if train_s else "")
           + ".", ""]
     if links.get("learning_curves.png"):
