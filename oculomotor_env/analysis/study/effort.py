@@ -180,7 +180,7 @@ def _figure(result: dict, out: Path) -> str:
 
 
 def write_report(result: dict, out: Path) -> Path:
-    L = ["# Why the learned agents co-contract", "",
+    L = ["# The learned agents and the QP on the agents' own reward", "",
          f"`oculomotor effort-diagnosis {result['config']}` on the plant `{result['params'] or 'packaged default'}`, "
          f"{result['episodes']} evaluation episodes (seeds {result['seed']}-{result['seed'] + result['episodes'] - 1}), "
          "deterministic policies, the agents' own reward (every term as in `info`).", "",
