@@ -696,16 +696,19 @@ def report(spec: dict, trials: list[dict], res: dict, plan: dict, qp: dict, epis
     # trials
     L += ["", "## Trials", "", "Every trial, counted or not (the ones not counted are reported here, with the paper's rule measure: "
           "the contracting rectus's OL − GL in fixation in its field of action, 5-30 deg).", "",
-          "| trial | status | steps | success | endpoint (deg) | effort | antagonist silenced | OL − GL LR / MR in its field | "
+          "| trial | status | steps (stopped at) | success | endpoint (deg) | effort | antagonist silenced | OL − GL LR / MR in its field | "
           "trainer wall (min) | reproduce |", "|---|---|---|---|---|---|---|---|---|---|"]
     for t in trials:
         m = t.get("measures") or {}
-        L.append(f"| {t['name']} | {t['status']} | {_n(t.get('timesteps_done'), '{:,}')} | {_n(m.get('success_rate'), '{:.2f}')} | "
+        why = (t.get("stopped") or {}).get("reason")
+        steps = _n(t.get("timesteps_done"), "{:,}") + (f" ({why})" if why else "")
+        L.append(f"| {t['name']} | {t['status']} | {steps} | {_n(m.get('success_rate'), '{:.2f}')} | "
                  f"{_n(m.get('endpoint_error_deg'))} | {_n(m.get('effort'), '{:.1f}')} | {_n(m.get('antagonist_silenced'), '{:.2f}')} | "
                  f"{_n(m.get('rule_omg_LR'), '{:+.3f}')} / {_n(m.get('rule_omg_MR'), '{:+.3f}')} | "
                  f"{_n((t.get('train_wall_s') or 0) / 60 if t['stored'] else None, '{:.1f}')} | "
                  f"`oculomotor sweep {config_path} --only {t['name']} --out runs/reproduce` |")
-    L += ["", "Statuses: counted; failed (success below the criterion: reported, left out of every estimate); short "
+    L += ["", "Stopped at: the trainer's convergence rule (plateau) or the step cap (cap), where the trial had a rule. "
+          "Statuses: counted; failed (success below the criterion: reported, left out of every estimate); short "
           "(below its budget); stale (stored measures of another evaluation, no weights to re-measure); missing (not run yet).", ""]
     return "\n".join(L)
 
