@@ -64,10 +64,10 @@ __all__ = ["compartmental_question", "static_deviation", "matched_gain", "format
 
 
 def _compartment_palsy():
-    from oculomotor_env.conditions import Condition
+    """The named superior compartment LR palsy of ``conditions.toml`` (one place for its definition)."""
+    from oculomotor_env.conditions import resolve_conditions
 
-    return Condition("lr_superior_compartment_palsy", ("LR",), 0.0, compartment="superior",
-                     description="the LR's superior compartment without drive")
+    return resolve_conditions("lr_superior_compartment_palsy")[0]
 
 
 def _whole_palsy(g: float):
@@ -97,7 +97,7 @@ def matched_gain(eso_deg: float, position, overrides=None) -> float:
     lo, hi = miss(0.0), miss(1.0)
     if lo * hi > 0:
         return float("nan")
-    return float(brentq(miss, 0.0, 1.0, xtol=1e-3, maxiter=30, args=()))
+    return float(brentq(miss, 0.0, 1.0, xtol=1e-3, maxiter=30))
 
 
 def _saccade_measures(condition, overrides) -> dict:
