@@ -442,12 +442,13 @@ class QPController:
         mujoco.mju_sparse2dense(J, d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind)
         ns = self.n_strands
         act, force = d.act[:ns], d.actuator_force[:ns]  # after mj_step2, act is the act' the force used
-        if min(act.tolist()) > 1e-9:
+        act_l = act.tolist()
+        if min(act_l) > 1e-9:
             gain = force / act
-        else:  # zero activation somewhere: ask MuJoCo's muscle model for those strands
-            gain = np.divide(force, act, out=np.zeros(ns), where=act > 1e-9)
-            for i in np.flatnonzero(act <= 1e-9):
-                gain[i] = self._muscle_gain(d, i, d.actuator_velocity[i])
+        else:  # zero activation somewhere: ask MuJoCo's muscle model for those strands (plain floats:
+            # the same divisions as force / act, without the masked array operations)
+            gain = np.array([f / a if a > 1e-9 else self._muscle_gain(d, i, d.actuator_velocity[i])
+                             for i, (f, a) in enumerate(zip(force.tolist(), act_l))])
         P, Q = self._P, self._Q
         Js = J[:ns]
         np.multiply(Js, gain[:, None], out=Q)

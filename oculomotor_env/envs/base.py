@@ -296,6 +296,7 @@ class OculomotorEnv(gym.Env):
         self.variant = variant
         ns, pulleys = self.plant.n_strands, self.plant.layered
         self._n = ns  # strands (8; 10 for four_recti)
+        self._action_shape = (ns,)
         layout = OBSERVATION_LAYOUT if self.plant.n_strands == 8 and len(pulleys) == 2 else observation_layout(ns, pulleys)
         layout = layout + self._task_layout if self._task_layout else layout
         structure, obs_size = (OBSERVATION_STRUCTURE, OBS_SIZE) if layout is OBSERVATION_LAYOUT else _layout(layout)
@@ -447,23 +448,36 @@ class OculomotorEnv(gym.Env):
 
     # ------------------------------------------------------------------ pieces
     def _to_innervation(self, action) -> np.ndarray:
-        if type(action) is not np.ndarray or action.dtype.kind != "f":
-            check_real_action(action)
-        a = np.array(action, dtype=float)  # a copy: the caller's array is never modified
-        if a.shape != (self._n,):
-            raise ValueError(f"action must have shape ({self._n},) in the order {list(self.plant.strand_names)}, "
-                             f"got shape {a.shape}")
-        x = a.tolist()
-        total = sum(x)  # NaN if any entry is NaN
-        if self._low <= min(x) and max(x) <= 1.0 and total == total:
-            # inside the box (so finite): the clip to [0, 1] below would change nothing but the
-            # rectified mode's negative entries
-            if self._symmetric:
-                a += 1.0
-                a *= 0.5
-            elif self._rectified:
-                np.maximum(a, 0.0, out=a)
-            return a
+        if type(action) is np.ndarray and action.dtype.kind == "f" and action.shape == self._action_shape:
+            # the common case (a float array of the right shape), in plain floats: the box test, then
+            # the mapping, then one array (the same IEEE operations as the array forms below)
+            x = action.tolist()
+            total = sum(x)  # NaN if any entry is NaN
+            if self._low <= min(x) and max(x) <= 1.0 and total == total:
+                # inside the box (so finite): the clip to [0, 1] below would change nothing but the
+                # rectified mode's negative entries
+                if self._symmetric:
+                    return np.array([(v + 1.0) * 0.5 for v in x])
+                if self._rectified:
+                    return np.array([v if v >= 0.0 else 0.0 for v in x])  # np.maximum(a, 0.0), -0.0 kept
+                return np.array(x)  # a copy: the caller's array is never modified
+            a = np.array(x)
+        else:
+            if type(action) is not np.ndarray or action.dtype.kind != "f":
+                check_real_action(action)
+            a = np.array(action, dtype=float)  # a copy: the caller's array is never modified
+            if a.shape != (self._n,):
+                raise ValueError(f"action must have shape ({self._n},) in the order {list(self.plant.strand_names)}, "
+                                 f"got shape {a.shape}")
+            x = a.tolist()
+            total = sum(x)  # NaN if any entry is NaN
+            if self._low <= min(x) and max(x) <= 1.0 and total == total:
+                if self._symmetric:
+                    a += 1.0
+                    a *= 0.5
+                elif self._rectified:
+                    np.maximum(a, 0.0, out=a)
+                return a
         if not np.isfinite(a).all():  # (not a @ a: that overflows, with a warning, for huge finite values)
             names = self.plant.strand_names
             raise ValueError(f"action contains NaN or inf for {[names[i] for i in np.flatnonzero(~np.isfinite(a))]}")
