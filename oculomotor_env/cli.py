@@ -503,14 +503,22 @@ def cmd_load_sharing(args) -> int:
     from oculomotor_env.analysis.plant.listing import PLANTS
     from oculomotor_env.analysis.plant.load_sharing import run
 
+    if not 0 <= args.family <= 10000:
+        print(f"error: --family {args.family}: need 0 (skip) to 10000 plants", file=sys.stderr)
+        return 2
     variants = PLANTS if args.variant == "both" else (args.variant,)
-    r = run(args.out, variants, params=args.params, progress=not args.quiet)
+    r = run(args.out, variants, params=args.params, progress=not args.quiet, family=args.family)
     for v, res in r["plants"].items():
         on = {row["position_deg"]: row["insertion_g"] for row in res["fixations"]}
         ext = {mu: res["capacity"][mu]["extreme"][0] for mu in ("LR", "MR")}
         print(f"{v:10s} insertional force at 30 deg in the field LR {on[30.0]['LR']:.1f} g, MR {on[-30.0]['MR']:.1f} g; "
               f"OFF LR {on[-30.0]['LR']:.1f} g, MR {on[30.0]['MR']:.1f} g; 45 deg reached LR {ext['LR']['reached_deg']:.1f}, "
               f"MR {ext['MR']['reached_deg']:.1f} deg")
+    if r["family"]:
+        sm = r["family"]["summary"]
+        print(f"plant family ({sm['plants']} plants): largest antagonist GL innervation 30 deg OFF "
+              f"{sm['antagonist_gl_innervation_max']:.2g}; members with both layers active there "
+              f"{sm['members_with_both_layers_active']}; with Collins' minimum {sm['members_with_a_collins_minimum']}")
     print(f"wrote {r['report']}")
     return 0
 
@@ -523,6 +531,9 @@ def load_sharing_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default=default_output("load_sharing"), help="output folder (default %(default)s)")
     p.add_argument("--variant", choices=("both", "horizontal", "four_recti"), default="both",
                    help="which plant(s) to measure (default both)")
+    p.add_argument("--family", type=int, default=48, metavar="N",
+                   help="also measure the antagonist on N plants spread over the calibrated parameters' ranges and the "
+                        "elements of the OFF-direction force (about 5 s each; 0: skip; default %(default)s)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 

@@ -98,7 +98,40 @@ def test_cli_writes_the_report(tmp_path, capsys):
     """End to end (about 7 s): the command writes the report; the measures themselves are tested above."""
     from oculomotor_env.cli import main
 
-    assert main(["load-sharing", "--out", str(tmp_path), "--variant", "horizontal", "--quiet"]) == 0
+    assert main(["load-sharing", "--out", str(tmp_path), "--variant", "horizontal", "--family", "1", "--quiet"]) == 0
     text = (tmp_path / "report.md").read_text()
     assert "static sharing problem" in text and "Plant `horizontal`" in text
+    assert "The antagonist across a family of plants" in text
     assert "insertional force at 30 deg" in capsys.readouterr().out
+
+
+def test_family_overrides_span_the_axes_and_scale_the_file_values():
+    from oculomotor_env.analysis.plant.calibrate import FREE_PARAMETERS
+    from oculomotor_env.params import load_params
+
+    base = load_params()
+    k = len(FREE_PARAMETERS) + len(ls.FAMILY_AXES)
+    lo, hi = ls.family_overrides(np.zeros(k)), ls.family_overrides(np.ones(k))
+    assert lo["layers.coupling_stiffness"] == 0.0 and hi["layers.coupling_stiffness"] == 10.0
+    assert lo["layers.ol_force_fraction"] == 0.3 and hi["layers.ol_force_fraction"] == pytest.approx(0.6)
+    k0 = base.get("pulleys.LR.outer_anterior_stiffness").value
+    assert lo["pulleys.LR.outer_anterior_stiffness"] == pytest.approx(0.5 * k0)
+    assert hi["orbital_tissue.stiffness"] == pytest.approx([2.0 * x for x in base.get("orbital_tissue.stiffness").value])
+
+
+def test_on_plants_across_the_family_the_antagonist_stays_silent():
+    """The report's claim, on two members (a short sweep): the stretched antagonist's GL is not innervated
+    30 deg OFF and its bound multiplier is positive; the members are different plants (their OFF forces
+    differ); a sweep without the OFF positions is refused."""
+    fam = ls.antagonist_across_plants(2, seed=1, sweep=(-30.0, 0.0, 30.0))
+    rows = [r for r in fam["rows"] if not r["diverged"]]
+    assert len(rows) == 2
+    for r in rows:
+        for mu in ("LR", "MR"):
+            assert r[mu]["gl_innervation"] < 1e-3 and r[mu]["ol_innervation"] >= 0.05 - 1e-6
+            assert r[mu]["gl_bound_multiplier"] > 0.0
+            assert 0.0 < r[mu]["insertion_off_g"] < 100.0
+    assert rows[0]["LR"]["insertion_off_g"] != rows[1]["LR"]["insertion_off_g"]
+    assert fam["summary"]["members_with_both_layers_active"] == 0
+    with pytest.raises(ValueError, match="-30 and \\+30"):
+        ls.antagonist_across_plants(1, sweep=(0.0, 30.0))

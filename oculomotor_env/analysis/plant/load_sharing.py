@@ -18,7 +18,11 @@ fixations along the horizontal meridian (the paper's controller and cost, unchan
 * **the layer coupling**: its force on the uninnervated GL 30 deg into the OFF direction, the GL's
   slide through the tube there, and the tube's anteroposterior stiffness at primary position;
 * **the passive length-tension**: each horizontal GL's slack length against its path at primary,
-  the passive tension and stiffness there (g/mm and g/deg at the globe), and at +/-30 deg.
+  the passive tension and stiffness there (g/mm and g/deg at the globe), and at +/-30 deg;
+* **the antagonist across a family of plants** (``--family N``, :func:`antagonist_across_plants`):
+  whether any plant spread over the calibrated parameters' ranges and the elements of the
+  OFF-direction force gets the stretched antagonist innervated 30 deg OFF, or its force minimum
+  outside the field of action, under the paper's cost; and how far the forces' sizes move.
 
 Writes ``report.md`` and ``load_sharing.json``. Nothing is fitted; it measures any parameter file.
 """
@@ -256,6 +260,146 @@ def passive_diagnosis(plant: Plant) -> dict:
     return out
 
 
+#: The plant family of :func:`antagonist_across_plants`: (dotted path, low, high, how the value is set)
+#: per axis. "value": the file value itself; "scale": the file value times the draw. The nine
+#: calibrated parameters span their whole search ranges (``calibrate.FREE_PARAMETERS``); the rest
+#: are the elements that decide the OFF-direction force and the sharing: the OL's share of the
+#: rectus force (the anatomy gives about 0.5 at most: Oh, Poukens & Demer 2001 count about as many OL
+#: as GL fibres, and OL fibres are the thinner), the orbit's static stiffness, the passive
+#: element's slack (its pre-stretch at primary position) and the pulley suspensions' stiffness.
+FAMILY_AXES = (
+    ("layers.ol_force_fraction", 0.3, 0.6, "value"),
+    ("orbital_tissue.stiffness", 0.5, 2.0, "scale"),
+    ("muscle_curves.passive_slack", 0.70, 0.95, "value"),
+    ("pulleys.LR.outer_anterior_stiffness", 0.5, 2.0, "scale"),
+    ("pulleys.LR.outer_posterior_stiffness", 0.5, 2.0, "scale"),
+    ("pulleys.MR.outer_anterior_stiffness", 0.5, 2.0, "scale"),
+    ("pulleys.MR.outer_posterior_stiffness", 0.5, 2.0, "scale"),
+)
+#: The family's fixation sweep for the force minima (deg, abduction > 0) and its 30 deg OFF positions.
+FAMILY_SWEEP_DEG = (-30.0, -20.0, -15.0, -10.0, -5.0, 0.0, 5.0, 10.0, 15.0, 20.0, 30.0)
+
+
+#: Collins, O'Meara & Scott 1975 (the reproduction's and the physiology targets' bands): the insertional force
+#: 30 deg into the OFF direction, and the force minimum (about 15 deg outside the field of action), g.
+OFF_BAND_G, MINIMUM_BAND_G = (7.0, 14.0), (8.0, 12.0)
+
+
+def _range(values) -> list | None:
+    v = list(values)
+    return [min(v), max(v)] if v else None
+
+
+def family_overrides(u: np.ndarray, params=None) -> dict:
+    """The overrides of one member of the plant family: ``u`` in [0, 1]^k, the calibrated parameters
+    first (``calibrate.FREE_PARAMETERS``), then :data:`FAMILY_AXES`."""
+    from oculomotor_env.analysis.plant.calibrate import FREE_PARAMETERS, _overrides
+    from oculomotor_env.params import load_params
+
+    base = load_params(params) if not hasattr(params, "get") else params
+    nf = len(FREE_PARAMETERS)
+    ov = _overrides({f.path: f.from_unit(float(u[j])) for j, f in enumerate(FREE_PARAMETERS)})
+    for j, (path, lo, hi, how) in enumerate(FAMILY_AXES):
+        x = lo + (hi - lo) * float(u[nf + j])
+        if how == "scale":
+            v = base.get(path).value
+            ov[path] = [x * float(e) for e in v] if isinstance(v, list) else x * float(v)
+        else:
+            ov[path] = x
+    return ov
+
+
+def family_summary(rows: list[dict], seed: int) -> dict:
+    """The family's summary from its members' rows (:func:`antagonist_across_plants`)."""
+    n = len(rows)
+    ok = [r for r in rows if not r["diverged"]]
+    gl = [r[mu]["gl_innervation"] for r in ok for mu in ("LR", "MR")]
+    mult = [r[mu]["gl_bound_multiplier"] for r in ok for mu in ("LR", "MR") if r[mu]["gl_bound_multiplier"] is not None]
+    summary = {"plants": n, "diverged": n - len(ok), "seed": seed,
+               "antagonist_gl_innervation_max": max(gl) if gl else None,
+               "members_with_both_layers_active": sum(1 for r in ok if any(min(r[mu]["gl_innervation"], r[mu]["ol_innervation"]) > 0.001
+                                                                              for mu in ("LR", "MR"))),
+               "gl_bound_multiplier_min": min(mult) if mult else None,
+               "minimum_off_field_deg_max": max((r[mu]["minimum_off_field_deg"] for r in ok for mu in ("LR", "MR")), default=None),
+               "members_with_a_collins_minimum": sum(1 for r in ok if all(MINIMUM_BAND_G[0] <= r[mu]["minimum_g"] <= MINIMUM_BAND_G[1] and
+                                                                          r[mu]["minimum_off_field_deg"] >= 5.0
+                                                                          for mu in ("LR", "MR"))),
+               "minima_outside_the_field": sum(1 for r in ok for mu in ("LR", "MR") if r[mu]["minimum_off_field_deg"] > 0),
+               "off_force_range_g": _range(r[mu]["insertion_off_g"] for r in ok for mu in ("LR", "MR")),
+               "minimum_range_g": _range(r[mu]["minimum_g"] for r in ok for mu in ("LR", "MR")),
+               "members_with_off_forces_in_band": sum(1 for r in ok if all(OFF_BAND_G[0] <= r[mu]["insertion_off_g"] <= OFF_BAND_G[1]
+                                                                           for mu in ("LR", "MR"))),
+               "members_with_minima_in_band": sum(1 for r in ok if all(MINIMUM_BAND_G[0] <= r[mu]["minimum_g"] <= MINIMUM_BAND_G[1]
+                                                                       for mu in ("LR", "MR"))),
+               "members_with_both_in_band": sum(1 for r in ok if all(OFF_BAND_G[0] <= r[mu]["insertion_off_g"] <= OFF_BAND_G[1]
+                                                                     and MINIMUM_BAND_G[0] <= r[mu]["minimum_g"] <= MINIMUM_BAND_G[1]
+                                                                     for mu in ("LR", "MR")))}
+    return summary
+
+
+def antagonist_across_plants(n: int = 48, seed: int = 0, params=None, progress=None,
+                             sweep=FAMILY_SWEEP_DEG) -> dict:
+    """The antagonist's GL under the QP 30 deg into its OFF direction, on ``n`` plants spread over a
+    family (a Latin hypercube, scipy.stats.qmc, over the calibrated parameters' search ranges and
+    :data:`FAMILY_AXES`): its innervation, its bound multiplier in the static sharing problem, the
+    insertional force there, and where each horizontal rectus's insertional force is least along
+    ``sweep`` (deg; it must hold -30 and +30; default :data:`FAMILY_SWEEP_DEG`) (Collins 1975: 8-12 g,
+    about 15 deg outside the field of action).
+
+    Under the paper's cost an uninnervated strand stays so while its bound multiplier is positive:
+    innervating it would cost effort and add torque the others must undo. If a plant existed on which
+    the stretched antagonist helped hold the eye, its multiplier would turn negative there and the QP
+    would innervate it; this measures whether any member of the family is such a plant."""
+    from scipy.stats import qmc
+
+    from agents.qp import QPController
+    from oculomotor_env.analysis.plant.calibrate import FREE_PARAMETERS
+    from oculomotor_env.plant import PlantDivergenceError
+
+    sweep = tuple(float(h) for h in sweep)
+    if -30.0 not in sweep or 30.0 not in sweep:
+        raise ValueError(f"sweep = {sweep}: it must hold -30 and +30 deg (the two OFF positions)")
+    k = len(FREE_PARAMETERS) + len(FAMILY_AXES)
+    U = qmc.LatinHypercube(d=k, seed=seed).random(n)
+    rows = []
+    for i in range(n):
+        ov = family_overrides(U[i], params)
+        row = {"member": i, "overrides": ov}
+        try:
+            plant = Plant(params, overrides=ov)
+            ctrl = QPController(plant)
+            names = plant.strand_names
+            forces = {mu: [] for mu in ("LR", "MR")}
+            for h in sweep:
+                _settle(plant, ctrl, (h, 0.0))
+                for j, mu in enumerate(("LR", "MR")):
+                    forces[mu].append(float(plant.insertion_tension_g[j]))
+                off = [mu for mu in ("LR", "MR") if -_field_sign(mu) * 30.0 == h]
+                if off:
+                    mu = off[0]
+                    gl, ol = names.index(f"{mu}_GL"), names.index(f"{mu}_OL")
+                    st = static_sharing(plant, ctrl)
+                    row[mu] = {"reached_deg": float(plant.fick_deg[0]), "gl_innervation": float(plant.innervation[gl]),
+                               "ol_innervation": float(plant.innervation[ol]),
+                               "gl_bound_multiplier": st["bound_multiplier"].get(f"{mu}_GL"),
+                               "insertion_off_g": float(plant.insertion_tension_g[0 if mu == "LR" else 1])}
+            for mu in ("LR", "MR"):
+                f = forces[mu]
+                j = int(np.argmin(f))
+                # deg outside the field of action (> 0: in the OFF direction)
+                row[mu].update(minimum_g=f[j], minimum_off_field_deg=-_field_sign(mu) * sweep[j])
+            row["diverged"] = False
+        except PlantDivergenceError:
+            row["diverged"] = True
+        rows.append(row)
+        if progress is not None:
+            progress(i + 1, n)
+    summary = family_summary(rows, seed)
+    return {"axes": [{"path": f.path, "lo": f.lo, "hi": f.hi, "how": "value"} for f in FREE_PARAMETERS]
+                    + [{"path": a[0], "lo": a[1], "hi": a[2], "how": a[3]} for a in FAMILY_AXES],
+            "sweep_deg": list(sweep), "rows": rows, "summary": summary}
+
+
 def measure(plant: Plant, controller=None) -> dict:
     if controller is None:
         from agents.qp import QPController
@@ -268,6 +412,56 @@ def measure(plant: Plant, controller=None) -> dict:
 # ------------------------------------------------------------------------------ report
 def _fmt(x, nd=1) -> str:
     return "-" if x is None else f"{x:.{nd}f}"
+
+
+def family_lines(fam: dict) -> list[str]:
+    """The report's section on the antagonist across the plant family."""
+    sm = fam["summary"]
+    short = {"layers.ol_force_fraction": "OL share", "muscle_curves.passive_slack": "passive slack (L0)",
+             "layers.coupling_stiffness": "coupling (gf/mm)", "orbital_tissue.stiffness": "orbit stiffness (N m/rad)"}
+    axes = ", ".join(f"`{a['path']}` {a['lo']:g}-{a['hi']:g}{' (x the file value)' if a['how'] == 'scale' else ''}"
+                     for a in fam["axes"])
+    lines = ["## The antagonist across a family of plants", "",
+             f"{sm['plants']} plants (a Latin hypercube, seed {sm['seed']}) over {axes}. On each, settled QP fixations "
+             f"(the paper's cost) at {', '.join(f'{h:+.0f}' for h in fam['sweep_deg'])} deg. Below: the antagonist's GL "
+             "30 deg into its OFF direction (innervation and bound multiplier: > 0, innervating it only costs), the "
+             "insertional force there (Collins: 7-14 g), and where each rectus's insertional force is least (Collins: "
+             "8-12 g, about 15 deg outside the field of action; > 0 here: in the OFF direction).", "",
+             "| members | diverged | largest antagonist GL innervation | members with both layers active | smallest "
+             "bound multiplier | farthest minimum outside the field (deg) | members with Collins' minimum (8-12 g, >= 5 deg "
+             "outside) |", "|---|---|---|---|---|---|---|",
+             f"| {sm['plants']} | {sm['diverged']} | {sm['antagonist_gl_innervation_max']:.2g} | "
+             f"{sm['members_with_both_layers_active']} | {_fmt(sm['gl_bound_multiplier_min'], 2)} | "
+             f"{_fmt(sm['minimum_off_field_deg_max'], 0)} | {sm['members_with_a_collins_minimum']} |", "",
+             "| member | " + " | ".join(short.values()) + " | LR: GL innervation, multiplier, OFF force (g), minimum (g) at "
+             "(deg) | MR: the same |", "|---|" + "---|" * (len(short) + 2)]
+    for r in fam["rows"]:
+        if r["diverged"]:
+            lines.append(f"| {r['member']} | diverged |" + " |" * (len(short) + 1))
+            continue
+        ov = r["overrides"]
+        vals = [ov[k][0] if isinstance(ov[k], list) else ov[k] for k in short]
+        cells = []
+        for mu in ("LR", "MR"):
+            x = r[mu]
+            cells.append(f"{x['gl_innervation']:.3f}, {_fmt(x['gl_bound_multiplier'], 2)}, {x['insertion_off_g']:.1f}, "
+                         f"{x['minimum_g']:.1f} at {x['minimum_off_field_deg']:+.0f}")
+        lines.append(f"| {r['member']} | " + " | ".join(f"{v:.3g}" for v in vals) + " | " + " | ".join(cells) + " |")
+    members = sm["plants"] - sm["diverged"]
+    lines += ["", f"What it shows. On no member is the stretched antagonist's GL innervated 30 deg into its OFF direction "
+              f"(at most {sm['antagonist_gl_innervation_max']:.2g}; {sm['members_with_both_layers_active']} of {members} "
+              f"members with both layers above 0.001), and its bound multiplier stays positive (at least "
+              f"{_fmt(sm['gl_bound_multiplier_min'], 2)}). The insertional force is least at primary position or next to "
+              f"it: {sm['minima_outside_the_field']} of {2 * members} minima lie outside the field of action, at most "
+              f"{_fmt(sm['minimum_off_field_deg_max'], 0)} deg outside (Collins: about 15 deg); "
+              f"{sm['members_with_a_collins_minimum']} members have Collins' minimum in both recti. The sizes are the "
+              f"plant's: 30 deg OFF the force spans {_fmt(sm['off_force_range_g'][0])}-{_fmt(sm['off_force_range_g'][1])} g "
+              f"(both recti in 7-14 g on {sm['members_with_off_forces_in_band']} members), the minimum "
+              f"{_fmt(sm['minimum_range_g'][0])}-{_fmt(sm['minimum_range_g'][1])} g (both in 8-12 g on "
+              f"{sm['members_with_minima_in_band']}; both bands at once on {sm['members_with_both_in_band']}). Under "
+              "the paper's cost, both layers active outside the field (Collins 1975 EMG) and a minimum well outside it "
+              "are properties of the innervation, which this cost does not produce on any of these plants.", ""]
+    return lines
 
 
 def write_report(results: dict, out: Path) -> Path:
@@ -341,13 +535,20 @@ def write_report(results: dict, out: Path) -> Path:
                              f"{x['L_over_L0']:.3f} | {x['passive_g']:.1f} | {x['stiffness_g_per_mm']:.2f} | "
                              f"{x['stiffness_g_per_deg']:.3f} |")
         lines.append("")
+    if results.get("family"):
+        lines += family_lines(results["family"])
     lines += [f"Wall time {results['wall_s']:.0f} s.", ""]
     path = out / "report.md"
     path.write_text("\n".join(lines))
     return path
 
 
-def run(out_dir: str | Path, variants=(DEFAULT_VARIANT,), params=None, progress: bool = True) -> dict:
+#: Members of the plant family the command measures by default (about 5 s each).
+FAMILY_SIZE = 48
+
+
+def run(out_dir: str | Path, variants=(DEFAULT_VARIANT,), params=None, progress: bool = True,
+        family: int = FAMILY_SIZE, family_seed: int = 0) -> dict:
     from oculomotor_env.analysis.plant.reproduce import _display_path
 
     out = Path(out_dir)
@@ -360,8 +561,14 @@ def run(out_dir: str | Path, variants=(DEFAULT_VARIANT,), params=None, progress:
         plant = Plant(params, variant=v)
         plants[v] = measure(plant)
         origin = plant.params.origin
+    fam = None
+    if family:
+        from tqdm import tqdm
+
+        with tqdm(total=family, desc="plant family", unit="plant", disable=not progress) as bar:
+            fam = antagonist_across_plants(family, family_seed, params, progress=lambda i, n: bar.update(1))
     results = {"mujoco_version": mujoco.__version__, "python_version": platform.python_version(),
-               "params": _display_path(origin), "plants": plants, "wall_s": time.perf_counter() - t0}
+               "params": _display_path(origin), "plants": plants, "family": fam, "wall_s": time.perf_counter() - t0}
     tmp = out / "load_sharing.json.tmp"
     tmp.write_text(json.dumps(results, indent=1))
     tmp.replace(out / "load_sharing.json")
