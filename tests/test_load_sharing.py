@@ -131,6 +131,7 @@ def test_on_plants_across_the_family_the_antagonist_stays_silent():
             assert r[mu]["gl_innervation"] < 1e-3 and r[mu]["ol_innervation"] >= 0.05 - 1e-6
             assert r[mu]["gl_bound_multiplier"] > 0.0
             assert 0.0 < r[mu]["insertion_off_g"] < 100.0
+        assert 0.0 <= r["fig4_ol_above_gl_fraction"] <= 1.0  # the saccade's main course was found and measured
     assert rows[0]["LR"]["insertion_off_g"] != rows[1]["LR"]["insertion_off_g"]
     assert fam["summary"]["members_with_both_layers_active"] == 0
     with pytest.raises(ValueError, match="-30 and \\+30"):

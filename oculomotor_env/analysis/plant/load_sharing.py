@@ -331,6 +331,8 @@ def family_summary(rows: list[dict], seed: int) -> dict:
                                                                            for mu in ("LR", "MR"))),
                "members_with_minima_in_band": sum(1 for r in ok if all(MINIMUM_BAND_G[0] <= r[mu]["minimum_g"] <= MINIMUM_BAND_G[1]
                                                                        for mu in ("LR", "MR"))),
+               "fig4_ol_above_gl_fraction_max": max((r["fig4_ol_above_gl_fraction"] for r in ok), default=None),
+               "members_with_fig4_ol_above_gl": sum(1 for r in ok if r["fig4_ol_above_gl_fraction"] > 0.5),
                "members_with_both_in_band": sum(1 for r in ok if all(OFF_BAND_G[0] <= r[mu]["insertion_off_g"] <= OFF_BAND_G[1]
                                                                      and MINIMUM_BAND_G[0] <= r[mu]["minimum_g"] <= MINIMUM_BAND_G[1]
                                                                      for mu in ("LR", "MR")))}
@@ -342,7 +344,8 @@ def antagonist_across_plants(n: int = 48, seed: int = 0, params=None, progress=N
     """The antagonist's GL under the QP 30 deg into its OFF direction, on ``n`` plants spread over a
     family (a Latin hypercube, scipy.stats.qmc, over the calibrated parameters' search ranges and
     :data:`FAMILY_AXES`): its innervation, its bound multiplier in the static sharing problem, the
-    insertional force there, and where each horizontal rectus's insertional force is least along
+    insertional force there, the share of a 30 deg saccade's main course with LR_OL innervated above
+    LR_GL (the paper's Fig. 4), and where each horizontal rectus's insertional force is least along
     ``sweep`` (deg; it must hold -30 and +30; default :data:`FAMILY_SWEEP_DEG`) (Collins 1975: 8-12 g,
     about 15 deg outside the field of action).
 
@@ -354,6 +357,8 @@ def antagonist_across_plants(n: int = 48, seed: int = 0, params=None, progress=N
 
     from agents.qp import QPController
     from oculomotor_env.analysis.plant.calibrate import FREE_PARAMETERS
+    from oculomotor_env.analysis.plant.physiology import main_course_intervals
+    from oculomotor_env.analysis.plant.reproduce import saccade
     from oculomotor_env.plant import PlantDivergenceError
 
     sweep = tuple(float(h) for h in sweep)
@@ -383,6 +388,12 @@ def antagonist_across_plants(n: int = 48, seed: int = 0, params=None, progress=N
                                "ol_innervation": float(plant.innervation[ol]),
                                "gl_bound_multiplier": st["bound_multiplier"].get(f"{mu}_GL"),
                                "insertion_off_g": float(plant.insertion_tension_g[0 if mu == "LR" else 1])}
+            # the paper's Fig. 4: a 30 deg saccade from primary position into abduction; the share of the
+            # main course's control intervals with LR_OL innervated above LR_GL (the reproduction's check)
+            sc = saccade(plant, ctrl)
+            inner = main_course_intervals(sc)
+            A = {k: np.asarray(sc["innervation"][k]) for k in ("LR_GL", "LR_OL")}
+            row["fig4_ol_above_gl_fraction"] = float(np.mean(A["LR_OL"][inner] > A["LR_GL"][inner])) if inner.any() else 0.0
             for mu in ("LR", "MR"):
                 f = forces[mu]
                 j = int(np.argmin(f))
@@ -429,15 +440,17 @@ def family_lines(fam: dict) -> list[str]:
              "8-12 g, about 15 deg outside the field of action; > 0 here: in the OFF direction).", "",
              "| members | diverged | largest antagonist GL innervation | members with both layers active | smallest "
              "bound multiplier | farthest minimum outside the field (deg) | members with Collins' minimum (8-12 g, >= 5 deg "
-             "outside) |", "|---|---|---|---|---|---|---|",
+             "outside) | largest share of the main course with LR_OL > LR_GL | members where it is most of it |",
+             "|---|---|---|---|---|---|---|---|---|",
              f"| {sm['plants']} | {sm['diverged']} | {sm['antagonist_gl_innervation_max']:.2g} | "
              f"{sm['members_with_both_layers_active']} | {_fmt(sm['gl_bound_multiplier_min'], 2)} | "
-             f"{_fmt(sm['minimum_off_field_deg_max'], 0)} | {sm['members_with_a_collins_minimum']} |", "",
+             f"{_fmt(sm['minimum_off_field_deg_max'], 0)} | {sm['members_with_a_collins_minimum']} | "
+             f"{_fmt(sm.get('fig4_ol_above_gl_fraction_max'), 2)} | {sm.get('members_with_fig4_ol_above_gl', '-')} |", "",
              "| member | " + " | ".join(short.values()) + " | LR: GL innervation, multiplier, OFF force (g), minimum (g) at "
-             "(deg) | MR: the same |", "|---|" + "---|" * (len(short) + 2)]
+             "(deg) | MR: the same | main course with LR_OL > LR_GL |", "|---|" + "---|" * (len(short) + 3)]
     for r in fam["rows"]:
         if r["diverged"]:
-            lines.append(f"| {r['member']} | diverged |" + " |" * (len(short) + 1))
+            lines.append(f"| {r['member']} | diverged |" + " |" * (len(short) + 2))
             continue
         ov = r["overrides"]
         vals = [ov[k][0] if isinstance(ov[k], list) else ov[k] for k in short]
@@ -446,7 +459,8 @@ def family_lines(fam: dict) -> list[str]:
             x = r[mu]
             cells.append(f"{x['gl_innervation']:.3f}, {_fmt(x['gl_bound_multiplier'], 2)}, {x['insertion_off_g']:.1f}, "
                          f"{x['minimum_g']:.1f} at {x['minimum_off_field_deg']:+.0f}")
-        lines.append(f"| {r['member']} | " + " | ".join(f"{v:.3g}" for v in vals) + " | " + " | ".join(cells) + " |")
+        lines.append(f"| {r['member']} | " + " | ".join(f"{v:.3g}" for v in vals) + " | " + " | ".join(cells)
+                     + f" | {_fmt(r.get('fig4_ol_above_gl_fraction'), 2)} |")
     members = sm["plants"] - sm["diverged"]
     lines += ["", f"What it shows. On no member is the stretched antagonist's GL innervated 30 deg into its OFF direction "
               f"(at most {sm['antagonist_gl_innervation_max']:.2g}; {sm['members_with_both_layers_active']} of {members} "
@@ -458,9 +472,12 @@ def family_lines(fam: dict) -> list[str]:
               f"plant's: 30 deg OFF the force spans {_fmt(sm['off_force_range_g'][0])}-{_fmt(sm['off_force_range_g'][1])} g "
               f"(both recti in 7-14 g on {sm['members_with_off_forces_in_band']} members), the minimum "
               f"{_fmt(sm['minimum_range_g'][0])}-{_fmt(sm['minimum_range_g'][1])} g (both in 8-12 g on "
-              f"{sm['members_with_minima_in_band']}; both bands at once on {sm['members_with_both_in_band']}). Under "
-              "the paper's cost, both layers active outside the field (Collins 1975 EMG) and a minimum well outside it "
-              "are properties of the innervation, which this cost does not produce on any of these plants.", ""]
+              f"{sm['members_with_minima_in_band']}; both bands at once on {sm['members_with_both_in_band']}). In the "
+              f"30 deg saccade, LR_OL is innervated above LR_GL over at most {_fmt(sm.get('fig4_ol_above_gl_fraction_max'), 2)} "
+              f"of the main course ({sm.get('members_with_fig4_ol_above_gl', '-')} members over most of it; the paper's "
+              "Fig. 4: most of it), a share that moves with the plant. Under the paper's cost, both layers active "
+              "outside the field (Collins 1975 EMG) and a minimum well outside it are properties of the innervation, "
+              "which this cost does not produce on any of these plants.", ""]
     return lines
 
 
