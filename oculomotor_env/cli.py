@@ -533,7 +533,7 @@ def load_sharing_arguments(p: argparse.ArgumentParser) -> None:
                    help="which plant(s) to measure (default both)")
     p.add_argument("--family", type=int, default=48, metavar="N",
                    help="also measure the antagonist on N plants spread over the calibrated parameters' ranges and the "
-                        "elements of the OFF-direction force (about 5 s each; 0: skip; default %(default)s)")
+                        "elements of the OFF-direction force (about 6 s each; 0: skip; default %(default)s)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 

@@ -560,7 +560,7 @@ def write_report(results: dict, out: Path) -> Path:
     return path
 
 
-#: Members of the plant family the command measures by default (about 5 s each).
+#: Members of the plant family the command measures by default (about 6 s each).
 FAMILY_SIZE = 48
 
 
