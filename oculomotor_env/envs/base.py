@@ -449,19 +449,7 @@ class OculomotorEnv(gym.Env):
     # ------------------------------------------------------------------ pieces
     def _to_innervation(self, action) -> np.ndarray:
         if type(action) is np.ndarray and action.dtype.kind == "f" and action.shape == self._action_shape:
-            # the common case (a float array of the right shape), in plain floats: the box test, then
-            # the mapping, then one array (the same IEEE operations as the array forms below)
-            x = action.tolist()
-            total = sum(x)  # NaN if any entry is NaN
-            if self._low <= min(x) and max(x) <= 1.0 and total == total:
-                # inside the box (so finite): the clip to [0, 1] below would change nothing but the
-                # rectified mode's negative entries
-                if self._symmetric:
-                    return np.array([(v + 1.0) * 0.5 for v in x])
-                if self._rectified:
-                    return np.array([v if v >= 0.0 else 0.0 for v in x])  # np.maximum(a, 0.0), -0.0 kept
-                return np.array(x)  # a copy: the caller's array is never modified
-            a = np.array(x)
+            a, x = None, action.tolist()  # the common case: plain floats, one array at the end
         else:
             if type(action) is not np.ndarray or action.dtype.kind != "f":
                 check_real_action(action)
@@ -470,14 +458,17 @@ class OculomotorEnv(gym.Env):
                 raise ValueError(f"action must have shape ({self._n},) in the order {list(self.plant.strand_names)}, "
                                  f"got shape {a.shape}")
             x = a.tolist()
-            total = sum(x)  # NaN if any entry is NaN
-            if self._low <= min(x) and max(x) <= 1.0 and total == total:
-                if self._symmetric:
-                    a += 1.0
-                    a *= 0.5
-                elif self._rectified:
-                    np.maximum(a, 0.0, out=a)
-                return a
+        total = sum(x)  # NaN if any entry is NaN
+        if self._low <= min(x) and max(x) <= 1.0 and total == total:
+            # inside the box (so finite): the clip to [0, 1] below would change nothing but the rectified
+            # mode's negative entries; the mappings in plain floats are the array forms' IEEE operations
+            if self._symmetric:
+                return np.array([(v + 1.0) * 0.5 for v in x])
+            if self._rectified:
+                return np.array([v if v >= 0.0 else 0.0 for v in x])  # np.maximum(a, 0.0), -0.0 kept
+            return np.array(x) if a is None else a  # a copy: the caller's array is never modified
+        if a is None:
+            a = np.array(x)
         if not np.isfinite(a).all():  # (not a @ a: that overflows, with a warning, for huge finite values)
             names = self.plant.strand_names
             raise ValueError(f"action contains NaN or inf for {[names[i] for i in np.flatnonzero(~np.isfinite(a))]}")
