@@ -466,7 +466,7 @@ class OculomotorEnv(gym.Env):
                 return np.array([(v + 1.0) * 0.5 for v in x])
             if self._rectified:
                 return np.array([v if v >= 0.0 else 0.0 for v in x])  # np.maximum(a, 0.0), -0.0 kept
-            return np.array(x) if a is None else a  # a copy: the caller's array is never modified
+            return np.array(action, dtype=float) if a is None else a  # a copy: the caller's array is never modified
         if a is None:
             a = np.array(x)
         if not np.isfinite(a).all():  # (not a @ a: that overflows, with a warning, for huge finite values)
