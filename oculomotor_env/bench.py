@@ -10,7 +10,7 @@ more than the ratios). Definitions (also in bench.json under ``definitions``):
 * ``env_steps_per_s``: ``gym.make("Oculomotor/Saccade-v0")`` stepped with pre-drawn uniform random
   actions (resets included when episodes end), single environment.
 * ``raw_physics_env_actions_steps_per_s``: ``mujoco.rollout`` of exactly the physics the env runs
-  below (its episodes' start states and random actions, each held for the 10 substeps).
+  below (its episodes' start states and random actions, each held for the env's 5 substeps).
 * ``env_overhead_ratio``: env wall time / raw physics time for the same simulated time, i.e. over
   the rollout of the same episodes; ``env_overhead_ratio_vs_fixed_innervation`` divides by the
   fixed-innervation rate instead (cheaper physics: no random co-contraction).
@@ -54,6 +54,9 @@ more than the ratios). Definitions (also in bench.json under ``definitions``):
   accuracy 1e-3, constant excitation 0.1, accelerations realized and the eye coordinates read each
   step; ``integrate_only`` without that read) and Saccade-v0 with random actions, interleaved in
   the same run: real-time factors (simulated s per wall s) and ``rtf_ratio`` = ours / the peer's.
+  ``ours_physics_only``: ``mujoco.rollout`` of exactly the physics of those Saccade-v0 episodes,
+  timed in the same rounds; ``rtf_ratio_physics_only`` (its real-time factor over the peer's) is the
+  ceiling of ``rtf_ratio``, what an env with no Python at all per step would reach.
   Without ``opensim`` the section is ``{"skipped": reason}``.
 * ``time_to_success`` (``--time-to-success``, opt-in: minutes): the wall time for PPO to reach an
   evaluation success rate >= 0.9 on Saccade-v0 from scratch with the trainer's defaults
@@ -667,37 +670,35 @@ def peer_section(quick: bool = False, repeats: int = 3) -> dict:
 
     n_peer = 20 if quick else 100  # 10 ms steps: 0.2 / 1 simulated s per repeat
     n_ours = 400 if quick else 2_000
-    env = gym.make("Oculomotor/Saccade-v0")
-    interval = env.unwrapped.control_interval
-    acts = np.random.default_rng(4).uniform(0.0, 1.0, (n_ours, 8)).astype(np.float32)
+    # Saccade-v0's episodes (random actions) and a mujoco.rollout of exactly their physics: the env's
+    # real-time factor, and its ceiling (no Python at all per step) on the same machine in the same rounds
+    s = _episodes(n_ours, 1)
+    _, physics, ours = _episode_runs(s)
+    interval, dt = s.env.unwrapped.control_interval, float(s.model.opt.timestep)
 
-    def ours():
-        env.reset(seed=0)
-        for a in acts:
-            _, _, term, trunc, _ = env.step(a)
-            if term or trunc:
-                env.reset()
-        return n_ours
-
-    peer.run(2), ours()  # warm-up
-    rates = {"peer": [], "peer_integrate_only": [], "ours": []}
-    for _ in range(repeats):  # interleaved, so that both see the same machine
+    peer.run(2), ours(), physics()  # warm-up
+    rates = {"peer": [], "peer_integrate_only": [], "ours": [], "ours_physics_only": []}
+    for _ in range(repeats):  # interleaved, so that all see the same machine
         for key, fn in (("peer", lambda: peer.run(n_peer)), ("peer_integrate_only", lambda: peer.run(n_peer, observe=False)),
-                        ("ours", ours)):
+                        ("ours", ours), ("ours_physics_only", physics)):
             t = time.perf_counter()
             n = fn()
             rates[key].append(n / (time.perf_counter() - t))
-    env.close()
+    s.env.close()
     med = {k: float(np.median(v)) for k, v in rates.items()}
     peer_rtf, peer_rtf_int, ours_rtf = med["peer"] * peer.step_s, med["peer_integrate_only"] * peer.step_s, med["ours"] * interval
+    physics_rtf = med["ours_physics_only"] * dt  # physics steps per s, each dt of simulated time
     return {
         "model": "jEyeRL EyeSkullModel.osim (Iskander & Hossny, J Biomech 2022; MIT): 2 eyes, 12 Millard muscles",
         "opensim": str(peer.version), "step_s": peer.step_s, "integrator_accuracy": peer.accuracy,
-        "excitation": peer.excitation, "peer_steps": n_peer, "ours_steps": n_ours, "ours_control_interval_s": interval,
+        "excitation": peer.excitation, "peer_steps": n_peer, "ours_steps": s.n_episodes * s.ep_len,
+        "ours_control_interval_s": interval,
         "peer_steps_per_s": med["peer"], "peer_real_time_factor": peer_rtf,
         "peer_integrate_only_steps_per_s": med["peer_integrate_only"], "peer_integrate_only_real_time_factor": peer_rtf_int,
         "ours_env_steps_per_s": med["ours"], "ours_real_time_factor": ours_rtf,
+        "ours_physics_only_steps_per_s": med["ours_physics_only"], "ours_physics_only_real_time_factor": physics_rtf,
         "rtf_ratio": ours_rtf / peer_rtf, "rtf_ratio_integrate_only": ours_rtf / peer_rtf_int,
+        "rtf_ratio_physics_only": physics_rtf / peer_rtf,
     }
 
 
@@ -763,6 +764,8 @@ def format_table(r: dict) -> str:
             ("Saccade-v0 beside it", f"{peer['ours_real_time_factor']:.1f}x real time", ""),
             ("  real-time factor ratio, ours / peer", f"{peer['rtf_ratio']:.1f}", ">= 25"),
             ("  the same, peer without its observation read", f"{peer['rtf_ratio_integrate_only']:.1f}", ""),
+            ("  our physics alone (rollout, no Python) / peer: the ratio's ceiling",
+             f"{peer['rtf_ratio_physics_only']:.1f}", ""),
         ]
     elif r.get("settings", {}).get("peer"):
         rows.append(("OpenSim peer (jEyeRL)", "skipped: " + peer.get("skipped", "?"), ""))

@@ -128,8 +128,11 @@ def test_bench_quick_writes_every_figure(tmp_path):
         assert "opensim" in peer["skipped"] and r["peer_rtf_ratio"] is None
     else:
         assert peer["step_s"] == 0.01 and peer["integrator_accuracy"] == 1e-3 and peer["excitation"] == 0.1
-        for key in ("peer_real_time_factor", "peer_integrate_only_real_time_factor", "ours_real_time_factor", "rtf_ratio"):
+        for key in ("peer_real_time_factor", "peer_integrate_only_real_time_factor", "ours_real_time_factor", "rtf_ratio",
+                    "ours_physics_only_real_time_factor", "rtf_ratio_physics_only"):
             assert peer[key] > 0, key
+        # the ceiling is the same episodes' physics alone, timed in the same rounds
+        assert peer["rtf_ratio_physics_only"] == peer["ours_physics_only_real_time_factor"] / peer["peer_real_time_factor"]
         assert r["peer_rtf_ratio"] == peer["rtf_ratio"]
         targets.add("peer_rtf_ratio")
     assert set(r["targets"]) == targets
