@@ -764,9 +764,10 @@ def format_table(r: dict) -> str:
             ("Saccade-v0 beside it", f"{peer['ours_real_time_factor']:.1f}x real time", ""),
             ("  real-time factor ratio, ours / peer", f"{peer['rtf_ratio']:.1f}", ">= 25"),
             ("  the same, peer without its observation read", f"{peer['rtf_ratio_integrate_only']:.1f}", ""),
-            ("  our physics alone (rollout, no Python) / peer: the ratio's ceiling",
-             f"{peer['rtf_ratio_physics_only']:.1f}", ""),
         ]
+        if "rtf_ratio_physics_only" in peer:  # runs from before the ceiling was measured lack it
+            rows.append(("  our physics alone (rollout, no Python) / peer: the ratio's ceiling",
+                         f"{peer['rtf_ratio_physics_only']:.1f}", ""))
     elif r.get("settings", {}).get("peer"):
         rows.append(("OpenSim peer (jEyeRL)", "skipped: " + peer.get("skipped", "?"), ""))
     tts = r.get("time_to_success", {})

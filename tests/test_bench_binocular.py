@@ -12,6 +12,7 @@ import pytest
 from oculomotor_env import bench
 
 COMMITTED = Path(__file__).resolve().parents[1] / "docs" / "benchmark" / "bench" / "bench.json"
+BEFORE_CEILINGS = COMMITTED.with_name("bench_before_ceilings.json")
 NEW_FIELDS = ("binocular_env_steps_per_s", "binocular_monocular_env_steps_per_s", "binocular_step_ratio",
               "binocular_physics_steps_per_s", "binocular_monocular_physics_steps_per_s", "binocular_physics_ratio")
 
@@ -59,8 +60,15 @@ def test_quick_bench_writes_the_binocular_fields(tmp_path, other_sections_stubbe
 
 
 def test_the_table_of_a_run_without_binocular_figures_is_unchanged():
-    """A bench.json written before the binocular section (the committed run) renders as its committed
-    bench.md, row for row: the new rows are added only where their figures are."""
-    old = json.loads(COMMITTED.read_text())
-    assert "binocular_step_ratio" not in old
-    assert bench.format_table(old) + "\n" == (COMMITTED.parent / "bench.md").read_text()
+    """A bench.json written before the binocular section and the peer's ceiling (the run committed before
+    them) renders as its committed bench.md, row for row: new rows are added only where their figures are."""
+    old = json.loads(BEFORE_CEILINGS.read_text())
+    assert "binocular_step_ratio" not in old and "rtf_ratio_physics_only" not in old["peer"]
+    assert bench.format_table(old) + "\n" == BEFORE_CEILINGS.with_suffix(".md").read_text()
+
+
+def test_the_committed_run_renders_as_its_table():
+    """The committed run (docs/performance.md shows its table) has every section, and bench.md is its table."""
+    run = json.loads(COMMITTED.read_text())
+    assert "binocular_step_ratio" in run and "rtf_ratio_physics_only" in run["peer"]
+    assert bench.format_table(run) + "\n" == (COMMITTED.parent / "bench.md").read_text()
