@@ -47,6 +47,7 @@ exclude_docs: |
   ol_gl_study_v3/conclusion.md
   listing_variant_study/trials/
   listing_variant_study/conclusion.md
+  benchmark/bench/bench_before_*.md
 # reached from the Clinical scenarios page's tables, too many for the nav
 not_in_nav: |
   clinic/*/dynamics_*/report.md
